@@ -10,10 +10,12 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .errors import ConfigError, UnknownTrackerError
-from .trackers.base import Tracker
+
+if TYPE_CHECKING:  # a runtime import would be circular: tracker modules import register()
+    from .trackers.base import Tracker
 
 
 @dataclass(frozen=True)
