@@ -1,0 +1,481 @@
+"""Felzenszwalb HOG as Piotr Dollar's toolbox computes ``fhog(single(I), binSize, nOrients)``.
+
+A port of ``gradientMag`` (full orientation, max over colour channels) + ``gradHist`` (softBin = -1:
+nearest orientation bin, bilinear spatial interpolation, 8/7 boundary correction) + the FHOG
+normalisation of ``channels/private/gradientMex.cpp`` (toolbox 3.30). The arithmetic is float32 and
+follows the C code's order of operations, its acos lookup table and its border handling.
+
+The MEX takes the gradient norm with the SSE approximations ``rsqrtps``/``rcpps`` (relative error
+<= 1.5 * 2^-12). On x86-64 the same instructions are used here by default (``approx_rsqrt=None``),
+which makes the output match the MEX on Intel CPUs; elsewhere, or with ``approx_rsqrt=False``, the
+norm is exact (differences to the MEX are then ~1e-4).
+
+Internally arrays are kept in MATLAB's column-major order (flat index ``o*nb + x*hb + y``) so the
+port reads like the original; the output is ``[row, col, channel]`` with row = image y.
+"""
+
+from __future__ import annotations
+
+import math
+import platform
+
+import numba
+import numpy as np
+from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
+
+from ..errors import BadFrameError
+
+__all__ = [
+    "SSE_APPROX_AVAILABLE",
+    "as_planar_float32",
+    "fhog",
+    "fhog_num_channels",
+    "fhog_planar",
+    "sse_rcp",
+    "sse_rsqrt",
+]
+
+_F32 = np.float32
+_PI = _F32(3.14159265)
+_ACOS_N = 10000
+_ACOS_B = 10
+_ACOS_MULT = _F32(10000.0)
+_INV_CLAMP = _F32(1e10)
+_HALF = _F32(0.5)
+_ONE = _F32(1.0)
+_ZERO = _F32(0.0)
+_EIGHT_SEVENTHS = _F32(8.0) / _F32(7.0)
+_TEXTURE_WEIGHT = _F32(0.2357)
+
+
+def _acos_table() -> np.ndarray:
+    """``a[i + n + b] ~= acos(i / n)`` for i in [-n-b, n+b), as gradientMex's ``acosTable``."""
+    n, b = _ACOS_N, _ACOS_B
+    i = np.arange(-n - b, n + b)
+    table = np.empty(i.size, dtype=np.float32)
+    table[i < -n] = _PI
+    mid = (i >= -n) & (i < n)
+    table[mid] = np.arccos(i[mid].astype(np.float32) / np.float32(n)).astype(np.float32)
+    table[i >= n] = 0.0
+    cap = _PI - _F32(1e-6)
+    low = i < n // 10
+    table[low & (table > cap)] = cap
+    return table
+
+
+_ACOS_TABLE = _acos_table()
+
+
+def _x86_scalar_intrinsic(llvm_name: str):
+    """A numba float32 -> float32 function emitting the given ``llvm.x86.sse.*.ss`` intrinsic."""
+
+    @intrinsic
+    def _op(typingctx, x):
+        if x != types.float32:
+            return None
+
+        def codegen(context, builder, signature, args):
+            from llvmlite import ir
+
+            vec_t = ir.VectorType(ir.FloatType(), 4)
+            fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(vec_t, [vec_t]), llvm_name)
+            lane = ir.Constant(ir.IntType(32), 0)
+            vec = builder.insert_element(ir.Constant(vec_t, [0.0] * 4), args[0], lane)
+            return builder.extract_element(builder.call(fn, [vec]), lane)
+
+        return types.float32(types.float32), codegen
+
+    return _op
+
+
+SSE_APPROX_AVAILABLE: bool = platform.machine().lower() in ("x86_64", "amd64")
+
+if SSE_APPROX_AVAILABLE:
+    _approx_rsqrt = _x86_scalar_intrinsic("llvm.x86.sse.rsqrt.ss")
+    _approx_rcp = _x86_scalar_intrinsic("llvm.x86.sse.rcp.ss")
+else:
+
+    @numba.njit(cache=True, error_model="numpy")
+    def _approx_rsqrt(x):
+        return _ONE / np.float32(math.sqrt(x))
+
+    @numba.njit(cache=True, error_model="numpy")
+    def _approx_rcp(x):
+        return _ONE / x
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _sse_map(values, which):
+    out = np.empty_like(values)
+    for i in range(values.size):
+        out[i] = _approx_rsqrt(values[i]) if which == 0 else _approx_rcp(values[i])
+    return out
+
+
+def sse_rsqrt(values: np.ndarray) -> np.ndarray:
+    """Element-wise ``rsqrtps`` (exact 1/sqrt where SSE is unavailable), float32."""
+    arr = np.ascontiguousarray(values, dtype=np.float32)
+    return _sse_map(arr.ravel(), 0).reshape(arr.shape)
+
+
+def sse_rcp(values: np.ndarray) -> np.ndarray:
+    """Element-wise ``rcpps`` (exact 1/x where SSE is unavailable), float32."""
+    arr = np.ascontiguousarray(values, dtype=np.float32)
+    return _sse_map(arr.ravel(), 1).reshape(arr.shape)
+
+
+def fhog_num_channels(n_orients: int = 9) -> int:
+    """Channels returned by :func:`fhog` (the all-zero truncation channel is dropped)."""
+    return 3 * n_orients + 4
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _best_channel_gradients(planar, bm2, bgx, bgy):
+    """Per pixel, the (Gx, Gy) of the channel with the largest Gx^2 + Gy^2 (first one on ties).
+
+    Central differences halved, one-sided (not halved) at the borders, as gradientMex ``grad1``.
+    The interior loop is branch-free so that LLVM vectorises it.
+    """
+    d, h, w = planar.shape
+    for y in range(h):
+        yp = max(y - 1, 0)
+        yn = min(y + 1, h - 1)
+        ry = _HALF if 0 < y < h - 1 else _ONE
+        bm = bm2[y]
+        bx = bgx[y]
+        by = bgy[y]
+        for c in range(d):
+            first = c == 0
+            for x in range(1, w - 1):
+                gxv = (planar[c, y, x + 1] - planar[c, y, x - 1]) * _HALF
+                gyv = (planar[c, yn, x] - planar[c, yp, x]) * ry
+                m2 = gxv * gxv + gyv * gyv
+                take = first | (m2 > bm[x])
+                bm[x] = m2 if take else bm[x]
+                bx[x] = gxv if take else bx[x]
+                by[x] = gyv if take else by[x]
+            for x in (0, w - 1):
+                xp = max(x - 1, 0)
+                xn = min(x + 1, w - 1)
+                gxv = (planar[c, y, xn] - planar[c, y, xp]) * _ONE
+                gyv = (planar[c, yn, x] - planar[c, yp, x]) * ry
+                m2 = gxv * gxv + gyv * gyv
+                if first or m2 > bm[x]:
+                    bm[x] = m2
+                    bx[x] = gxv
+                    by[x] = gyv
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _grad_mag(planar, acost, approx):
+    """Gradient magnitude and full orientation in [0, 2pi) of a (C, H, W) image, both stored [x, y]."""
+    d, h, w = planar.shape
+    bm2 = np.empty((h, w), dtype=np.float32)
+    bgx = np.empty((h, w), dtype=np.float32)
+    bgy = np.empty((h, w), dtype=np.float32)
+    _best_channel_gradients(planar, bm2, bgx, bgy)
+    mag = np.empty((w, h), dtype=np.float32)
+    ori = np.empty((w, h), dtype=np.float32)
+    inv = np.empty(w, dtype=np.float32)
+    off = _ACOS_N + _ACOS_B
+    for y in range(h):
+        m2row = bm2[y]
+        if approx:
+            for x in range(w):
+                iv = min(_approx_rsqrt(m2row[x]), _INV_CLAMP)
+                inv[x] = iv
+                mag[x, y] = _approx_rcp(iv)
+        else:
+            for x in range(w):
+                iv = min(_ONE / np.float32(math.sqrt(m2row[x])), _INV_CLAMP)
+                inv[x] = iv
+                mag[x, y] = _ONE / iv
+        gxrow = bgx[y]
+        gyrow = bgy[y]
+        for x in range(w):
+            g = gyrow[x]
+            gxn = gxrow[x] * inv[x] * _ACOS_MULT
+            # the MEX xors in the sign bit of Gy (so -0.0 flips too)
+            gxn = -gxn if math.copysign(1.0, g) < 0.0 else gxn
+            o = acost[int(gxn) + off]
+            ori[x, y] = o + _PI if g < _ZERO else o
+    return mag, ori
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _grad_hist(mag, ori, hist, h, w, bin_size, n_orients):
+    """Histograms with softBin = -1 (nearest orientation, bilinear space); flat index o*nb + x*hb + y."""
+    hb = h // bin_size
+    wb = w // bin_size
+    h0 = hb * bin_size
+    w0 = wb * bin_size
+    nb = wb * hb
+    s = np.float32(bin_size)
+    s_inv = _ONE / s
+    s_inv2 = _ONE / s / s
+    o_mult = np.float32(n_orients) / (np.float32(2.0) * _PI)
+    o_max = n_orients * nb
+    o0 = np.empty(h0, dtype=np.int64)
+    m0 = np.empty(h0, dtype=np.float32)
+    init = (_ZERO + _HALF) * s_inv - _HALF
+    xb = init
+    half_bin = bin_size // 2
+    for x in range(w0):
+        for y in range(h0):
+            o = ori[x, y] * o_mult
+            q = int(o + _HALF) * nb
+            o0[y] = q if q < o_max else 0
+            m0[y] = mag[x, y] * s_inv2
+        has_lf = xb >= _ZERO
+        xb0 = int(xb) if has_lf else -1
+        has_rt = xb0 < wb - 1
+        xd = xb - np.float32(xb0)
+        xb = xb + s_inv
+        yb = init
+        y = 0
+        # leading rows: no top bin
+        while y < half_bin:
+            yb0 = -1
+            yd = yb - np.float32(yb0)
+            yb = yb + s_inv
+            base = xb0 * hb + yb0
+            xyd = xd * yd
+            ms1 = yd - xyd
+            ms3 = xyd
+            if has_lf:
+                hist[base + o0[y] + 1] += ms1 * m0[y]
+            if has_rt:
+                hist[base + o0[y] + hb + 1] += ms3 * m0[y]
+            y += 1
+        # main rows: top and bottom bins
+        while True:
+            yb0 = int(yb)
+            if yb0 >= hb - 1:
+                break
+            yd = yb - np.float32(yb0)
+            yb = yb + s_inv
+            base = xb0 * hb + yb0
+            xyd = xd * yd
+            ms0 = _ONE - xd - yd + xyd
+            ms1 = yd - xyd
+            ms2 = xd - xyd
+            ms3 = xyd
+            mv = m0[y]
+            if has_lf:
+                k = base + o0[y]
+                hist[k] += ms0 * mv
+                hist[k + 1] += ms1 * mv
+            if has_rt:
+                k = base + o0[y] + hb
+                hist[k] += ms2 * mv
+                hist[k + 1] += ms3 * mv
+            y += 1
+        # final rows: no bottom bin
+        while y < h0:
+            yb0 = int(yb)
+            yd = yb - np.float32(yb0)
+            yb = yb + s_inv
+            base = xb0 * hb + yb0
+            xyd = xd * yd
+            ms0 = _ONE - xd - yd + xyd
+            ms2 = xd - xyd
+            if has_lf:
+                hist[base + o0[y]] += ms0 * m0[y]
+            if has_rt:
+                hist[base + o0[y] + hb] += ms2 * m0[y]
+            y += 1
+    # boundary cells only collect 7/8 of an interior cell's weight (corners are scaled twice)
+    for o in range(n_orients):
+        b = o * nb
+        for yy in range(hb):
+            hist[b + yy] *= _EIGHT_SEVENTHS
+        for xx in range(wb):
+            hist[b + xx * hb] *= _EIGHT_SEVENTHS
+        for yy in range(hb):
+            hist[b + (wb - 1) * hb + yy] *= _EIGHT_SEVENTHS
+        for xx in range(wb):
+            hist[b + xx * hb + hb - 1] *= _EIGHT_SEVENTHS
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _norm_matrix(r2, n_orients, hb, wb, bin_size):
+    """Inverse 2x2-block norms, padded by one cell (same statement order as hogNormMatrix)."""
+    hb1 = hb + 1
+    wb1 = wb + 1
+    eps = np.float32(1e-4) / np.float32(4.0)
+    for _ in range(4):
+        eps = eps / np.float32(bin_size)
+    nmat = np.zeros(hb1 * wb1, dtype=np.float32)
+    n1 = hb1 + 1
+    nb = wb * hb
+    for o in range(n_orients):
+        for x in range(wb):
+            for y in range(hb):
+                v = r2[o * nb + x * hb + y]
+                nmat[n1 + x * hb1 + y] += v * v
+    for x in range(wb - 1):
+        for y in range(hb - 1):
+            k = n1 + x * hb1 + y
+            nmat[k] = _ONE / np.float32(
+                math.sqrt(nmat[k] + nmat[k + 1] + nmat[k + hb1] + nmat[k + hb1 + 1] + eps)
+            )
+    nmat[0] = nmat[hb1 + 1]
+    for y in range(hb1):
+        nmat[y] = nmat[hb1 + y]
+    nmat[hb1 - 1] = nmat[hb1 + hb1 - 2]
+    x = wb1 - 1
+    nmat[x * hb1] = nmat[(x - 1) * hb1 + 1]
+    for y in range(hb1):
+        nmat[x * hb1 + y] = nmat[(x - 1) * hb1 + y]
+    nmat[x * hb1 + hb1 - 1] = nmat[(x - 1) * hb1 + hb1 - 2]
+    for x in range(wb1):
+        nmat[x * hb1] = nmat[x * hb1 + 1]
+    for x in range(wb1):
+        nmat[x * hb1 + hb1 - 1] = nmat[x * hb1 + hb1 - 2]
+    return nmat
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _normalise(out, r1, r2, nmat, hb, wb, n_orients, clip):
+    """hogChannels of fhog: clipped block-normalised sums (type 1) for R1 and R2, texture (type 2) for R1.
+
+    ``out`` is (3*n_orients + 4, wb, hb); the 4 blocks of cell (x, y) are N[x+1, y+1], N[x+1, y],
+    N[x, y+1], N[x, y] in that summation order. Texture sums run over orientations in ascending order.
+    """
+    n2 = 2 * n_orients
+    tex = 3 * n_orients
+    r1v = r1.reshape((n2, wb, hb))
+    r2v = r2.reshape((n_orients, wb, hb))
+    nm = nmat.reshape((wb + 1, hb + 1))
+    for o in range(n2):
+        for x in range(wb):
+            rr = r1v[o, x]
+            na = nm[x + 1]
+            nb_ = nm[x]
+            dst = out[o, x]
+            t0 = out[tex, x]
+            t1 = out[tex + 1, x]
+            t2 = out[tex + 2, x]
+            t3 = out[tex + 3, x]
+            for y in range(hb):
+                rv = rr[y]
+                a = min(rv * na[y + 1], clip)
+                b = min(rv * na[y], clip)
+                c = min(rv * nb_[y + 1], clip)
+                e = min(rv * nb_[y], clip)
+                dst[y] = (((a * _HALF) + b * _HALF) + c * _HALF) + e * _HALF
+                t0[y] += a * _TEXTURE_WEIGHT
+                t1[y] += b * _TEXTURE_WEIGHT
+                t2[y] += c * _TEXTURE_WEIGHT
+                t3[y] += e * _TEXTURE_WEIGHT
+    for o in range(n_orients):
+        for x in range(wb):
+            rr = r2v[o, x]
+            na = nm[x + 1]
+            nb_ = nm[x]
+            dst = out[n2 + o, x]
+            for y in range(hb):
+                rv = rr[y]
+                a = min(rv * na[y + 1], clip)
+                b = min(rv * na[y], clip)
+                c = min(rv * nb_[y + 1], clip)
+                e = min(rv * nb_[y], clip)
+                dst[y] = (((a * _HALF) + b * _HALF) + c * _HALF) + e * _HALF
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _fhog_kernel(planar, acost, bin_size, n_orients, clip, approx):
+    d, h, w = planar.shape
+    hb = h // bin_size
+    wb = w // bin_size
+    nb = hb * wb
+    nbo = nb * n_orients
+    mag, ori = _grad_mag(planar, acost, approx)
+    r1 = np.zeros(nb * n_orients * 2, dtype=np.float32)
+    _grad_hist(mag, ori, r1, h, w, bin_size, n_orients * 2)
+    r2 = np.empty(nbo, dtype=np.float32)
+    for i in range(nbo):
+        r2[i] = r1[i] + r1[i + nbo]
+    nmat = _norm_matrix(r2, n_orients, hb, wb, bin_size)
+    n_out = 3 * n_orients + 4
+    out = np.zeros((n_out, wb, hb), dtype=np.float32)
+    _normalise(out, r1, r2, nmat, hb, wb, n_orients, clip)
+    res = np.empty((hb, wb, n_out), dtype=np.float32)
+    for y in range(hb):
+        for x in range(wb):
+            for ch in range(n_out):
+                res[y, x, ch] = out[ch, x, y]
+    return res
+
+
+@numba.njit(cache=True)
+def _to_planar(arr):
+    h, w, d = arr.shape
+    out = np.empty((d, h, w), dtype=np.float32)
+    for y in range(h):
+        for x in range(w):
+            for c in range(d):
+                out[c, y, x] = np.float32(arr[y, x, c])
+    return out
+
+
+def as_planar_float32(patch: np.ndarray) -> np.ndarray:
+    """Validate an HxW / HxWxC patch (uint8 or float, values 0..255) and return it as (C, H, W) float32."""
+    arr = np.asarray(patch)
+    if arr.ndim == 2:
+        arr = arr[:, :, None]
+    if arr.ndim != 3 or arr.shape[2] < 1:
+        raise BadFrameError(f"feature input has shape {arr.shape}; expected HxW or HxWxC")
+    if not (arr.dtype == np.uint8 or np.issubdtype(arr.dtype, np.floating)):
+        raise BadFrameError(f"feature input has unsupported dtype {arr.dtype}; expected uint8 or float")
+    if arr.shape[0] < 2 or arr.shape[1] < 2:
+        raise BadFrameError(f"feature input is {arr.shape[0]}x{arr.shape[1]}; it must be at least 2x2")
+    if arr.dtype in (np.uint8, np.float32, np.float64):
+        planar = _to_planar(np.ascontiguousarray(arr))
+    else:
+        planar = np.ascontiguousarray(np.moveaxis(arr, 2, 0), dtype=np.float32)
+    if arr.dtype != np.uint8 and not np.isfinite(planar).all():
+        raise BadFrameError("feature input contains NaN or inf values")
+    return planar
+
+
+def fhog(
+    patch: np.ndarray,
+    cell_size: int = 4,
+    n_orients: int = 9,
+    clip: float = 0.2,
+    *,
+    approx_rsqrt: bool | None = None,
+) -> np.ndarray:
+    """FHOG of a HxW or HxWxC patch with values in 0..255 (uint8 or float), like ``fhog(single(I))``.
+
+    Returns ``(H // cell_size, W // cell_size, 3 * n_orients + 4)`` float32: 2*n_orients
+    contrast-sensitive, n_orients contrast-insensitive and 4 texture channels (31 for n_orients=9).
+    ``approx_rsqrt`` selects the MEX's SSE rsqrt/rcp gradient norm (None: where available) or an
+    exact one (False).
+    """
+    if int(cell_size) != cell_size or cell_size < 1:
+        raise BadFrameError(f"fhog cell_size must be a positive integer, got {cell_size!r}")
+    if int(n_orients) != n_orients or n_orients < 1:
+        raise BadFrameError(f"fhog n_orients must be a positive integer, got {n_orients!r}")
+    planar = as_planar_float32(patch)
+    return fhog_planar(planar, int(cell_size), int(n_orients), float(clip), approx_rsqrt=approx_rsqrt)
+
+
+def fhog_planar(
+    planar: np.ndarray,
+    cell_size: int,
+    n_orients: int = 9,
+    clip: float = 0.2,
+    *,
+    approx_rsqrt: bool | None = None,
+) -> np.ndarray:
+    """:func:`fhog` on an already validated, contiguous (C, H, W) float32 image (no checks)."""
+    h, w = planar.shape[1:]
+    hb, wb = h // cell_size, w // cell_size
+    if hb == 0 or wb == 0:
+        return np.zeros((hb, wb, fhog_num_channels(n_orients)), dtype=np.float32)
+    approx = SSE_APPROX_AVAILABLE if approx_rsqrt is None else bool(approx_rsqrt)
+    return _fhog_kernel(planar, _ACOS_TABLE, cell_size, n_orients, np.float32(clip), approx)
