@@ -1,0 +1,221 @@
+"""Single-threaded speed of ADTrack (day and night mode), BACF, OpenCV CSRT and KCF on the same frames.
+
+The shared real sequences are decoded once into memory (decode time excluded); every tracker then
+runs in this process on the same frames with numba, BLAS, scipy.fft and OpenCV limited to one
+thread. Prints FPS per tracker and sequence, the ratios ADTrack / CSRT and BACF / CSRT, and
+ADTrack's time per stage in ms per frame. Stage times come from wrapping the functions the tracker
+module calls (no instrumentation in the tracker itself), so they add a microsecond or so per call.
+
+    ADTRACK_SHARED=../shared .venv/bin/python benchmarks/speed.py [--max-frames 150] [--repeat 1]
+    .venv/bin/python benchmarks/speed.py --memory   # peak memory of a 1920x1080 night run
+    .venv/bin/python benchmarks/speed.py --first-call  # numba compilation cost, cold and warm cache
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+if "numba" not in sys.modules:  # numba reads NUMBA_NUM_THREADS once, at import
+    for _name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+        os.environ.setdefault(_name, "1")
+
+import argparse  # noqa: E402
+import contextlib  # noqa: E402
+import resource  # noqa: E402
+import subprocess  # noqa: E402
+import tempfile  # noqa: E402
+import time  # noqa: E402
+from collections import defaultdict  # noqa: E402
+from collections.abc import Callable, Iterator  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+import adtrack  # noqa: E402
+from adtrack.datasets.loaders import load_image_folder, shared_sequences  # noqa: E402
+from adtrack.evaluation.runner import single_threaded  # noqa: E402
+from adtrack.paths import shared_dir  # noqa: E402
+
+TRACKERS = (("adtrack_day", "adtrack", {"mode": "day"}), ("adtrack_night", "adtrack", {"mode": "night"}),
+            ("bacf", "bacf", {}), ("opencv_csrt", "opencv_csrt", {}), ("opencv_kcf", "opencv_kcf", {}))
+
+# stage -> names in adtrack.trackers.adtrack's namespace (functions) or tracker attributes (objects)
+STAGES = {
+    "patch+enhance": ("extract_patch", "sse"),
+    "features": ("_features",),
+    "fft": ("rfft2", "irfft2", "half_to_full", "shift_sample"),
+    "admm": ("train_dual",),
+    "detection": ("resp_newton", "_response"),
+    "scale filter": ("_scale.detect", "_scale.update"),
+}
+
+
+class StageClock:
+    """Accumulates wall time per stage through wrapped callables."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = defaultdict(float)
+
+    def wrap(self, stage: str, fn: Callable) -> Callable:
+        def timed(*args, **kwargs):
+            t0 = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                self.seconds[stage] += time.perf_counter() - t0
+
+        return timed
+
+
+@contextlib.contextmanager
+def staged(tracker: adtrack.Tracker, clock: StageClock) -> Iterator[None]:
+    """Wrap the module functions and tracker attributes of STAGES for the duration."""
+    module = sys.modules[type(tracker).__module__]
+    restore: list[tuple[object, str, object, bool]] = []
+    for stage, names in STAGES.items():
+        for name in names:
+            owner_name, _, attr = name.rpartition(".")
+            if name.startswith("_"):
+                owner = getattr(tracker, owner_name, None) if owner_name else tracker
+            else:
+                owner = module
+            if owner is None or not hasattr(owner, attr):
+                continue
+            own = owner is module or attr in vars(owner)  # else a method, shadowed then removed
+            original = getattr(owner, attr)
+            restore.append((owner, attr, original, own))
+            setattr(owner, attr, clock.wrap(stage, original))
+    try:
+        yield
+    finally:
+        for owner, attr, original, own in reversed(restore):
+            if own:
+                setattr(owner, attr, original)
+            else:
+                delattr(owner, attr)
+
+
+def run(name: str, overrides: dict, frames: list[np.ndarray], box: np.ndarray,
+        clock: StageClock | None = None) -> float:
+    """FPS of one tracker over ``frames`` (init + updates, as the MATLAB toolkit counts)."""
+    tracker = adtrack.create(name, **overrides)
+    ctx = contextlib.nullcontext()
+    if clock is not None:
+        tracker.init(frames[0], box)  # attributes like _scale exist only after init
+        tracker = adtrack.create(name, **overrides)
+    t0 = time.perf_counter()
+    tracker.init(frames[0], box)
+    if clock is not None:
+        ctx = staged(tracker, clock)
+        t0 = time.perf_counter()  # stage timing covers updates only
+    with ctx:
+        for frame in frames[1:]:
+            tracker.update(frame)
+    elapsed = time.perf_counter() - t0
+    n = len(frames) if clock is None else len(frames) - 1
+    return n / elapsed
+
+
+def speed_table(max_frames: int, repeat: int, names: list[str] | None) -> None:
+    seqs = shared_sequences()
+    if names:
+        seqs = [s for s in seqs if s.name in names]
+    if not seqs:
+        raise SystemExit("no shared sequences found: set ADTRACK_SHARED")
+    # warm up numba kernels and the CN table outside the timed runs
+    warm = [seqs[0].frame(i) for i in range(3)]
+    for _, tname, ov in TRACKERS[:3]:
+        run(tname, ov, warm, seqs[0].init_box)
+    fps: dict[str, list[float]] = defaultdict(list)
+    clocks = {"adtrack_day": StageClock(), "adtrack_night": StageClock()}
+    staged_frames = {"adtrack_day": 0, "adtrack_night": 0}
+    print(f"{'sequence':14s} {'frames':>6s} " + " ".join(f"{label:>13s}" for label, _, _ in TRACKERS)
+          + f" {'AD-day/CSRT':>11s} {'AD-night/CSRT':>13s} {'BACF/CSRT':>9s}")
+    for seq in seqs:
+        n = min(len(seq), max_frames)
+        frames = [seq.frame(i) for i in range(n)]
+        row = {}
+        for label, tname, ov in TRACKERS:
+            row[label] = max(run(tname, ov, frames, seq.init_box) for _ in range(repeat))
+            fps[label].append(row[label])
+        for label in clocks:
+            _, tname, ov = next(t for t in TRACKERS if t[0] == label)
+            run(tname, ov, frames, seq.init_box, clocks[label])
+            staged_frames[label] += n - 1
+        csrt = row["opencv_csrt"]
+        print(f"{seq.name:14s} {n:6d} " + " ".join(f"{row[label]:13.1f}" for label, _, _ in TRACKERS)
+              + f" {row['adtrack_day'] / csrt:11.2f} {row['adtrack_night'] / csrt:13.2f}"
+              f" {row['bacf'] / csrt:9.2f}")
+    mean = {label: float(np.mean(v)) for label, v in fps.items()}
+    csrt = mean["opencv_csrt"]
+    print(f"{'mean':14s} {'':6s} " + " ".join(f"{mean[label]:13.1f}" for label, _, _ in TRACKERS)
+          + f" {mean['adtrack_day'] / csrt:11.2f} {mean['adtrack_night'] / csrt:13.2f}"
+          f" {mean['bacf'] / csrt:9.2f}")
+    print("\nADTrack time per stage, ms per frame (updates only, wrapped calls)")
+    for label, clock in clocks.items():
+        parts = ", ".join(f"{stage} {1e3 * clock.seconds.get(stage, 0.0) / staged_frames[label]:.2f}"
+                          for stage in STAGES)
+        total = 1e3 * sum(clock.seconds.values()) / staged_frames[label]
+        print(f"  {label}: {parts}; sum {total:.2f}")
+
+
+def memory_run(n_frames: int) -> None:
+    """Track on the shared 1920x1080 night frames and print the peak resident memory."""
+    root = shared_dir()
+    folder = root / "data" / "sequences" / "UAVDark135_noGT" / "person11" if root else None
+    if folder is None or not folder.is_dir():
+        raise SystemExit("UAVDark135_noGT/person11 not found: set ADTRACK_SHARED")
+    seq = load_image_folder(folder)
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    tracker = adtrack.create("adtrack")
+    t0 = time.perf_counter()
+    decode = 0.0
+    for i in range(min(n_frames, len(seq))):
+        d0 = time.perf_counter()
+        frame = seq.frame(i)
+        decode += time.perf_counter() - d0
+        if i == 0:
+            tracker.init(frame, (900.0, 500.0, 60.0, 90.0))
+        else:
+            tracker.update(frame)
+    elapsed = time.perf_counter() - t0 - decode
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    print(f"1920x1080 {tracker.mode} mode, {i + 1} frames: {(i + 1) / elapsed:.1f} FPS (decode excluded); "
+          f"peak RSS {peak / 1024:.0f} MiB (before tracking {before / 1024:.0f} MiB)")
+
+
+def first_call() -> None:
+    """Time init + first update in fresh processes: cold numba cache, then warm."""
+    code = ("import time,numpy as np;t0=time.perf_counter();import adtrack;from adtrack.synthetic import "
+            "make_sequence;s=make_sequence(n_frames=3);t1=time.perf_counter();"
+            "tr=adtrack.create('adtrack');tr.init(s.frame(0),s.init_box);tr.update(s.frame(1));"
+            "t2=time.perf_counter();tr.update(s.frame(2));t3=time.perf_counter();"
+            "print(f'{t1-t0:.2f} {t2-t1:.2f} {1e3*(t3-t2):.1f}')")
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        for label in ("cold cache", "warm cache"):
+            out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                                 check=True).stdout.split()
+            print(f"{label}: import {out[0]} s, init + first update {out[1]} s, next update {out[2]} ms")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--max-frames", type=int, default=150)
+    parser.add_argument("--repeat", type=int, default=1, help="runs per tracker; the best counts")
+    parser.add_argument("--sequences", default="", help="comma-separated names (default: all shared)")
+    parser.add_argument("--memory", action="store_true")
+    parser.add_argument("--first-call", action="store_true")
+    args = parser.parse_args()
+    with single_threaded():
+        if args.memory:
+            memory_run(args.max_frames)
+        elif args.first_call:
+            first_call()
+        else:
+            speed_table(args.max_frames, args.repeat, [s for s in args.sequences.split(",") if s] or None)
+
+
+if __name__ == "__main__":
+    main()
