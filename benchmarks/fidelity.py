@@ -1,0 +1,189 @@
+"""BACF fidelity against the authors' MATLAB results, and speed against MATLAB and OpenCV CSRT.
+
+For every shared sequence with a published BACF result (``<shared>/data/results/<ds>/BACF/<seq>.txt``)
+this runs our ``bacf`` on the pre-decoded frames and prints: DP@20 and AUC of ours and of theirs (OTB
+MATLAB convention, :mod:`adtrack.evaluation.metrics`), the mean IoU between our boxes and theirs, the
+first frame (1-based) where that IoU drops below 0.5, and the FPS of ours, MATLAB's (index.tsv) and
+OpenCV CSRT run single-threaded in the same process on the same frames.
+
+Why a faithful run can still diverge: the published runs are deterministic, and ours reproduces them
+box for box for long stretches (S0601 and car14 entirely, building5 to frame 156), but a frame where
+two scales (or two rounding sides of the integer translation) score within ~1e-3 of each other
+flips on any input difference of a few grey levels (adding +-1 to 5% of the pixel values makes
+every sequence diverge within 3-16 frames). The remaining differences are below what can be
+checked here: OpenCV 2.4 (MATLAB's mexResize) against OpenCV 5 resize rounding, the CPU's rsqrtss
+table in fHOG, the JPEG decoder.
+
+Usage::
+
+    ADTRACK_SHARED=/work/shared NUMBA_NUM_THREADS=1 OMP_NUM_THREADS=1 \\
+        .venv/bin/python benchmarks/fidelity.py [--frames N] [--sequences wakeboard7 S0601] [--no-csrt]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+import adtrack
+from adtrack.datasets.sequence import read_frame
+from adtrack.evaluation.metrics import evaluate_sequence, iou
+from adtrack.evaluation.published import read_boxes_txt, read_index_tsv
+from adtrack.paths import shared_dir
+
+SEQUENCES: tuple[tuple[str, str], ...] = (
+    ("UAV123_10fps", "building5"),
+    ("UAV123_10fps", "car14"),
+    ("UAV123_10fps", "car16_1"),
+    ("UAV123_10fps", "wakeboard7"),
+    ("UAVDT", "S0601"),
+)
+
+
+@dataclass
+class FidelityRow:
+    """One sequence's comparison (boxes are 0-based)."""
+
+    dataset: str
+    sequence: str
+    n_frames: int
+    ours: np.ndarray
+    theirs: np.ndarray
+    gt: np.ndarray
+    seconds: float
+    matlab_fps: float | None = None
+    csrt_fps: float | None = None
+
+    @property
+    def box_iou(self) -> np.ndarray:
+        return iou(self.ours, self.theirs)
+
+    @property
+    def mean_iou(self) -> float:
+        return float(np.mean(self.box_iou))
+
+    @property
+    def first_divergence(self) -> int | None:
+        """First 1-based frame whose IoU with the MATLAB box is below 0.5."""
+        bad = np.nonzero(self.box_iou < 0.5)[0]
+        return int(bad[0]) + 1 if bad.size else None
+
+    def scores(self) -> tuple[float, float, float, float]:
+        """(DP ours, AUC ours, DP theirs, AUC theirs)."""
+        a = evaluate_sequence(self.ours, self.gt)
+        b = evaluate_sequence(self.theirs, self.gt)
+        return a.dp, a.auc, b.dp, b.auc
+
+    @property
+    def fps(self) -> float:
+        return self.n_frames / self.seconds
+
+
+def load_sequence(root: Path, dataset: str, sequence: str, max_frames: int | None = None
+                  ) -> tuple[list[np.ndarray], np.ndarray, np.ndarray]:
+    """Decoded RGB frames, 0-based ground truth and 0-based published BACF boxes (same length)."""
+    folder = root / "data" / "sequences" / dataset / sequence
+    paths = sorted((folder / "img").glob("*.jpg"))
+    gt = read_boxes_txt(folder / "groundtruth_rect.txt")
+    theirs = read_boxes_txt(root / "data" / "results" / dataset / "BACF" / f"{sequence}.txt")
+    n = min(len(paths), len(gt), len(theirs))
+    if max_frames is not None:
+        n = min(n, max_frames)
+    frames = [read_frame(p) for p in paths[:n]]
+    one = np.array([1.0, 1.0, 0.0, 0.0])
+    return frames, gt[:n] - one, theirs[:n] - one
+
+
+def run_bacf(frames: list[np.ndarray], init_box: np.ndarray, **overrides: object) -> tuple[np.ndarray, float]:
+    """Our BACF over ``frames``: 0-based boxes (frame 1 = the tracker's own first rect) and seconds
+    spent inside the tracker (init + updates, as the MATLAB toolkit times it)."""
+    tracker = adtrack.create("bacf", **overrides)
+    boxes = np.empty((len(frames), 4))
+    t0 = time.perf_counter()
+    tracker.init(frames[0], init_box)
+    seconds = time.perf_counter() - t0
+    boxes[0] = tracker.current_box()
+    for i in range(1, len(frames)):
+        t0 = time.perf_counter()
+        boxes[i] = tracker.update(frames[i])
+        seconds += time.perf_counter() - t0
+    return boxes, seconds
+
+
+def csrt_fps(frames: list[np.ndarray], init_box: np.ndarray) -> float:
+    """OpenCV CSRT's FPS (init + updates), single-threaded, on the same decoded frames."""
+    previous = cv2.getNumThreads()
+    cv2.setNumThreads(1)
+    try:
+        bgr = [cv2.cvtColor(f, cv2.COLOR_RGB2BGR) for f in frames]
+        tracker = cv2.TrackerCSRT_create()
+        x, y, w, h = (int(round(v)) for v in init_box)
+        t0 = time.perf_counter()
+        tracker.init(bgr[0], (x, y, max(w, 1), max(h, 1)))
+        for f in bgr[1:]:
+            tracker.update(f)
+        return len(frames) / (time.perf_counter() - t0)
+    finally:
+        cv2.setNumThreads(previous)
+
+
+def evaluate(dataset: str, sequence: str, max_frames: int | None = None, with_csrt: bool = True,
+             root: Path | None = None, **overrides: object) -> FidelityRow:
+    """Run and compare one sequence."""
+    root = root or shared_dir()
+    if root is None:
+        raise SystemExit("shared data folder not found (set ADTRACK_SHARED)")
+    frames, gt, theirs = load_sequence(root, dataset, sequence, max_frames)
+    run_bacf(frames[:3], gt[0], **overrides)  # warm-up: loads the numba kernels (not timed)
+    ours, seconds = run_bacf(frames, gt[0], **overrides)
+    index = read_index_tsv(root / "data" / "results" / "index.tsv")
+    row = FidelityRow(dataset, sequence, len(frames), ours, theirs, gt, seconds,
+                      matlab_fps=index.get((dataset, "BACF", sequence)))
+    if with_csrt:
+        row.csrt_fps = csrt_fps(frames, gt[0])
+    return row
+
+
+def _fmt(v: float | None, spec: str = ".1f") -> str:
+    return "-" if v is None else format(v, spec)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--frames", type=int, default=None, help="use only the first N frames")
+    parser.add_argument("--sequences", nargs="*", default=None, help="sequence names (default: all)")
+    parser.add_argument("--no-csrt", action="store_true", help="skip the OpenCV CSRT timing")
+    args = parser.parse_args(argv)
+    cv2.setNumThreads(1)  # our cv2.resize calls single-threaded too
+    if "NUMBA_NUM_THREADS" not in os.environ:
+        print("note: set NUMBA_NUM_THREADS=1 OMP_NUM_THREADS=1 for single-threaded timings", file=sys.stderr)
+    chosen = [s for s in SEQUENCES if args.sequences is None or s[1] in args.sequences]
+    header = (f"{'sequence':<24}{'frames':>7}{'DP ours':>9}{'DP them':>9}{'AUC ours':>10}{'AUC them':>10}"
+              f"{'dAUC':>8}{'mIoU':>7}{'diverge':>8}{'fps':>8}{'matlab':>8}{'csrt':>8}{'x csrt':>7}")
+    print(header)
+    rows = []
+    for dataset, sequence in chosen:
+        r = evaluate(dataset, sequence, args.frames, not args.no_csrt)
+        rows.append(r)
+        dp_a, auc_a, dp_b, auc_b = r.scores()
+        ratio = r.fps / r.csrt_fps if r.csrt_fps else None
+        print(f"{dataset + '/' + sequence:<24}{r.n_frames:>7}{dp_a:>9.3f}{dp_b:>9.3f}{auc_a:>10.3f}"
+              f"{auc_b:>10.3f}{auc_a - auc_b:>+8.3f}{r.mean_iou:>7.3f}{_fmt(r.first_divergence, 'd'):>8}"
+              f"{r.fps:>8.1f}"
+              f"{_fmt(r.matlab_fps):>8}{_fmt(r.csrt_fps):>8}{_fmt(ratio, '.2f'):>7}", flush=True)
+    if rows:
+        d_auc = [abs(r.scores()[1] - r.scores()[3]) for r in rows]
+        mean_iou = np.mean([r.mean_iou for r in rows])
+        print(f"mean |dAUC| = {np.mean(d_auc):.4f}   mean IoU vs MATLAB = {mean_iou:.3f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,211 @@
+"""The BACF ADMM pieces on Fourier-domain arrays (single filter, optional coupling to a second one).
+
+Notation (``BACF_optimized.m``, ADTrack ``run_training.m``): ``xf`` (H, W', C) features' spectrum,
+``yf`` (H, W') label spectrum, ``g_f`` the unconstrained filter, ``h_f`` the filter cropped to its
+support, ``l_f`` the Lagrange multiplier, ``T = H*W``, ``mu`` the penalty. Every function accepts
+full spectra (W' = W) or half spectra (W' = W//2 + 1, ``half=True`` where it matters); the steps
+are elementwise per frequency except the H step, which crops in the spatial domain.
+
+ADTrack's dual-filter coupling enters only the H step: ``h = T/(mu*T + eta + lambda) *
+ifft2(mu*g + l + (eta/T)*h_other)`` (spec §6); pass ``eta`` and ``h_other_f`` for it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+import scipy.fft as sfft
+
+from .fourier import fft2, ifft2, irfft2, rfft2
+
+
+def g_step(
+    xf: np.ndarray,
+    yf: np.ndarray,
+    h_f: np.ndarray,
+    l_f: np.ndarray,
+    mu: float,
+    T: float,
+    s_xx: np.ndarray | None = None,
+) -> np.ndarray:
+    """Sherman-Morrison solution of the G subproblem, per frequency.
+
+    ``g = yf*x/(T mu) - l/mu + h - x * (S_xx yf/(T mu) - S_lx/mu + S_hx) / (S_xx + T mu)`` with
+    ``S_xx = sum_c |x|^2``, ``S_lx = sum_c conj(x) l``, ``S_hx = sum_c conj(x) h``.
+    """
+    if s_xx is None:
+        s_xx = sum_xx(xf)
+    xc = np.conj(xf)
+    s_lx = np.einsum("ijk,ijk->ij", xc, l_f)
+    s_hx = np.einsum("ijk,ijk->ij", xc, h_f)
+    inv_tmu = 1.0 / (T * mu)
+    inv_mu = 1.0 / mu
+    coef = (s_xx * yf * inv_tmu - s_lx * inv_mu + s_hx) / (s_xx + T * mu)
+    return (yf * inv_tmu)[:, :, None] * xf - inv_mu * l_f + h_f - xf * coef[:, :, None]
+
+
+def sum_xx(xf: np.ndarray) -> np.ndarray:
+    """``S_xx = sum_c conj(x) .* x`` (real, same dtype precision as ``xf``)."""
+    return np.einsum("ijk,ijk->ij", xf.real, xf.real) + np.einsum("ijk,ijk->ij", xf.imag, xf.imag)
+
+
+def support_slices(size_hw: tuple[int, int], support_hw: tuple[int, int]) -> tuple[slice, slice]:
+    """The filter support: ``floor(N/2) + (1:s) - floor(s/2)`` (1-based), clipped to the grid.
+
+    The reference crops around the grid centre (``get_subwindow_no_window(h, floor(use_sz/2), s)``);
+    a support larger than the grid (very elongated targets) is clipped to it.
+    """
+    out = []
+    for n, s in zip(size_hw, support_hw, strict=True):
+        n, s = int(n), int(s)
+        start = n // 2 - s // 2
+        out.append(slice(max(start, 0), min(start + s, n)))
+    return out[0], out[1]
+
+
+def h_step(
+    g_f: np.ndarray,
+    l_f: np.ndarray,
+    mu: float,
+    T: float,
+    lam: float,
+    size_hw: tuple[int, int],
+    support_hw: tuple[int, int],
+    half: bool,
+    eta: float = 0.0,
+    h_other_f: np.ndarray | None = None,
+) -> np.ndarray:
+    """H subproblem: back to space, scale, keep only the filter support, zero-pad, forward FFT.
+
+    ``h = T/(mu T + eta + lam) * ifft2(mu g + l [+ (eta/T) h_other])``. With full spectra the
+    spatial filter stays complex, as in MATLAB; with half spectra it is real.
+    """
+    q = mu * g_f + l_f
+    if h_other_f is not None and eta != 0.0:
+        q = q + (eta / T) * h_other_f
+    factor = T / (mu * T + eta + lam)
+    h = irfft2(q, size_hw) if half else ifft2(q)
+    rs, cs = support_slices(size_hw, support_hw)
+    t = np.zeros_like(h)
+    t[rs, cs] = h[rs, cs] * factor
+    return rfft2(t).astype(g_f.dtype, copy=False) if half else fft2(t).astype(g_f.dtype, copy=False)
+
+
+def l_step(l_f: np.ndarray, g_f: np.ndarray, h_f: np.ndarray, mu: float) -> np.ndarray:
+    """Multiplier update ``l += mu (g - h)``."""
+    return l_f + mu * (g_f - h_f)
+
+
+def next_mu(mu: float, beta: float = 10.0, mu_max: float = 1e4) -> float:
+    """Penalty schedule ``mu = min(beta mu, mu_max)``."""
+    return min(beta * mu, mu_max)
+
+
+@dataclass(frozen=True)
+class ADMMSettings:
+    """BACF's solver settings (``BACF_optimized.m:240-247``)."""
+
+    iterations: int = 2
+    lam: float = 0.01
+    mu: float = 1.0
+    beta: float = 10.0
+    mu_max: float = 1e4
+
+
+def train_bacf(
+    model_xf: np.ndarray,
+    yf: np.ndarray,
+    size_hw: tuple[int, int],
+    support_hw: tuple[int, int],
+    settings: ADMMSettings = ADMMSettings(),
+    half: bool = True,
+) -> np.ndarray:
+    """Train a BACF filter from zero (g = h = l = 0) and return ``g_f`` (what the tracker detects with).
+
+    Half spectra take a fused path (numba G/L steps, H step transforming only the support rows);
+    it computes the same steps as :func:`g_step`, :func:`h_step`, :func:`l_step` up to rounding.
+    """
+    T = float(size_hw[0] * size_hw[1])
+    s_xx = sum_xx(model_xf)
+    mu = settings.mu
+    if half and model_xf.ndim == 3:
+        xf = np.ascontiguousarray(model_xf)
+        g_f = np.empty_like(xf)
+        q = np.empty_like(xf)
+        h_f = np.zeros_like(xf)
+        l_f = np.zeros_like(xf)
+        crop = SupportCrop(size_hw, support_hw)
+        for _ in range(settings.iterations):
+            _g_and_q(xf, np.ascontiguousarray(yf, dtype=xf.dtype), h_f, l_f, s_xx, mu, T, g_f, q)
+            h_f = crop(q, T / (mu * T + settings.lam)).astype(xf.dtype, copy=False)
+            _l_update(l_f, g_f, h_f, mu)
+            mu = next_mu(mu, settings.beta, settings.mu_max)
+        return g_f
+    g_f = np.zeros_like(model_xf)
+    h_f = np.zeros_like(model_xf)
+    l_f = np.zeros_like(model_xf)
+    for _ in range(settings.iterations):
+        g_f = g_step(model_xf, yf, h_f, l_f, mu, T, s_xx)
+        h_f = h_step(g_f, l_f, mu, T, settings.lam, size_hw, support_hw, half)
+        l_f = l_step(l_f, g_f, h_f, mu)
+        mu = next_mu(mu, settings.beta, settings.mu_max)
+    return g_f
+
+
+class SupportCrop:
+    """``rfft2(zero_pad(crop(irfft2(q) * factor)))`` for half spectra, transforming only what survives.
+
+    The inverse column transform (along W) is needed only on the support rows and the forward one
+    only there too (the other rows are zero), so those passes shrink to the support height.
+    """
+
+    def __init__(self, size_hw: tuple[int, int], support_hw: tuple[int, int]) -> None:
+        self.size_hw = (int(size_hw[0]), int(size_hw[1]))
+        self.rows, self.cols = support_slices(self.size_hw, support_hw)
+
+    def __call__(self, q: np.ndarray, factor: float) -> np.ndarray:
+        H, W = self.size_hw
+        a = sfft.ifft(q, axis=0, workers=1)[self.rows]  # (sr, Wh, C)
+        h = sfft.irfft(a, n=W, axis=1, workers=1)  # (sr, W, C) real
+        t = np.zeros_like(h)
+        t[:, self.cols] = h[:, self.cols] * factor
+        b = sfft.rfft(t, axis=1, workers=1)  # (sr, Wh, C)
+        full = np.zeros((H,) + b.shape[1:], dtype=b.dtype)
+        full[self.rows] = b
+        return sfft.fft(full, axis=0, workers=1, overwrite_x=True)
+
+
+@numba.njit(cache=True)
+def _g_and_q(xf, yf, h_f, l_f, s_xx, mu, T, g_out, q_out):  # pragma: no cover - numba
+    """:func:`g_step` per frequency, also writing the H-step input ``q = mu g + l``."""
+    n_rows, n_cols, n_ch = xf.shape
+    inv_tmu = 1.0 / (T * mu)
+    inv_mu = 1.0 / mu
+    for i in range(n_rows):
+        for j in range(n_cols):
+            s_lx = 0j
+            s_hx = 0j
+            for c in range(n_ch):
+                xc = xf[i, j, c].conjugate()
+                s_lx += xc * l_f[i, j, c]
+                s_hx += xc * h_f[i, j, c]
+            sxx = s_xx[i, j]
+            y = yf[i, j]
+            coef = (sxx * y * inv_tmu - s_lx * inv_mu + s_hx) / (sxx + T * mu)
+            yt = y * inv_tmu
+            for c in range(n_ch):
+                x = xf[i, j, c]
+                g = yt * x - inv_mu * l_f[i, j, c] + h_f[i, j, c] - x * coef
+                g_out[i, j, c] = g
+                q_out[i, j, c] = mu * g + l_f[i, j, c]
+
+
+@numba.njit(cache=True)
+def _l_update(l_f, g_f, h_f, mu):  # pragma: no cover - numba
+    a = l_f.reshape(-1)
+    g = g_f.reshape(-1)
+    h = h_f.reshape(-1)
+    for k in range(a.size):
+        a[k] += mu * (g[k] - h[k])

@@ -1,0 +1,167 @@
+"""``resp_newton.m``: sub-cell peak of a correlation response by Newton's method (SRDCF/BACF/ADTrack).
+
+The response is the trigonometric interpolant of its DFT. Starting from the grid argmax of each
+scale, Newton iterations maximise the interpolant; a scale whose refined score is below its grid
+score reverts to the grid peak; the best scale wins. BACF runs 50 iterations, ADTrack 5; the code
+is the same. The reference Hessian diagonal includes the term ``real(1i * f)`` (``ival``); it is
+kept for fidelity.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numba
+import numpy as np
+
+from .labels import centered_offsets
+
+
+class Peak(NamedTuple):
+    """Displacement of the peak in cells (row, col), wrapped to [-N/2, N/2), its scale index, its
+    score and the (refined or reverted) score of every scale."""
+
+    row: float
+    col: float
+    scale_index: int
+    score: float
+    scale_scores: np.ndarray
+
+
+def grid_argmax(response: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per scale, MATLAB's first maximum in column-major order: (rows, cols, values), 0-based."""
+    h, w = response.shape[0], response.shape[1]
+    flat = response.reshape(h * w, -1, order="F")  # column-major position per scale
+    idx = np.argmax(flat, axis=0)
+    vals = flat[idx, np.arange(flat.shape[1])]
+    return idx % h, idx // h, vals
+
+
+def resp_newton(
+    response: np.ndarray,
+    responsef: np.ndarray,
+    iterations: int,
+    ky: np.ndarray | None = None,
+    kx: np.ndarray | None = None,
+    tol: float = 0.0,
+) -> Peak:
+    """Port of ``resp_newton(response, responsef, iterations, ky, kx, use_sz)``.
+
+    ``response`` is (H, W) or (H, W, S) real, ``responsef`` its full (not half) DFT of the same
+    shape. ``ky``/``kx`` default to :func:`~adtrack.cf.labels.centered_offsets`. With ``tol > 0``
+    the loop stops once every Newton step is below ``tol`` radians (the remaining iterations of
+    the reference would not move the estimate; ``tol=0`` runs all of them).
+    """
+    if response.ndim == 2:
+        response = response[:, :, None]
+        responsef = responsef[:, :, None]
+    h, w, n_scales = response.shape
+    if ky is None:
+        ky = centered_offsets(h)
+    if kx is None:
+        kx = centered_offsets(w)
+    ky = np.asarray(ky, dtype=np.float64)
+    kx = np.asarray(kx, dtype=np.float64)
+
+    rows, cols, init_max = grid_argmax(response)
+    trans_row = np.mod(rows + (h - 1) // 2, h) - (h - 1) // 2
+    trans_col = np.mod(cols + (w - 1) // 2, w) - (w - 1) // 2
+    init_y = 2.0 * np.pi * trans_row / h
+    init_x = 2.0 * np.pi * trans_col / w
+    rf = np.ascontiguousarray(np.moveaxis(responsef, 2, 0), dtype=np.complex128)  # (S, H, W)
+    pos_y, pos_x, final = _newton_kernel(rf, ky, kx, init_y.astype(np.float64), init_x.astype(np.float64),
+                                         int(iterations), float(tol))
+    final = final / (h * w)
+    # NaN scores (singular Hessian) compare False in MATLAB too, so they are kept; guard them here.
+    revert = (final < init_max) | ~np.isfinite(final)
+    final = np.where(revert, init_max, final)
+    pos_y = np.where(revert, init_y, pos_y)
+    pos_x = np.where(revert, init_x, pos_x)
+    sind = int(np.argmax(final))
+    disp_row = (np.mod(pos_y[sind] + np.pi, 2 * np.pi) - np.pi) / (2 * np.pi) * h
+    disp_col = (np.mod(pos_x[sind] + np.pi, 2 * np.pi) - np.pi) / (2 * np.pi) * w
+    return Peak(float(disp_row), float(disp_col), sind, float(final[sind]), final)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _newton_kernel(rf, ky, kx, init_y, init_x, iterations, tol):  # pragma: no cover - numba
+    """Newton iterations per scale; returns final (y, x) in radians and the unnormalised scores.
+
+    The products and sums are taken in the order of the reference's ``mtimesx`` calls (the
+    iteration does not always settle, so 50 iterations amplify rounding; mirroring the order keeps
+    the trajectories close to MATLAB's): ``y_resp = ey R``, ``resp_x = R ex``,
+    ``grad = -imag((ky.ey) resp_x), -imag(y_resp (kx.ex))``, ``ival = 1i (ey resp_x)``,
+    ``H_yy = real(-(ky^2.ey) resp_x + ival)``, ``H_xx = real(-y_resp (kx^2.ex) + ival)``,
+    ``H_xy = real(-(ky.ey) (R (kx.ex)))``.
+    """
+    n_s, h, w = rf.shape
+    pos_y = init_y.copy()
+    pos_x = init_x.copy()
+    final = np.empty(n_s)
+    ey = np.empty(h, dtype=np.complex128)
+    ex = np.empty(w, dtype=np.complex128)
+    kex = np.empty(w, dtype=np.complex128)
+    y_resp = np.empty(w, dtype=np.complex128)
+    for s in range(n_s):
+        y = pos_y[s]
+        x = pos_x[s]
+        for i in range(h):
+            ey[i] = np.exp(1j * ky[i] * y)
+        for j in range(w):
+            ex[j] = np.exp(1j * kx[j] * x)
+        for _ in range(iterations):
+            for j in range(w):
+                kex[j] = kx[j] * ex[j]
+                acc = 0j
+                for i in range(h):
+                    acc += ey[i] * rf[s, i, j]
+                y_resp[j] = acc
+            gy = 0j
+            f = 0j
+            hyy = 0j
+            hxy = 0j
+            for i in range(h):
+                rx = 0j
+                rkx = 0j
+                for j in range(w):
+                    rx += rf[s, i, j] * ex[j]
+                    rkx += rf[s, i, j] * kex[j]
+                kye = ky[i] * ey[i]
+                gy += kye * rx
+                f += ey[i] * rx
+                hyy += (ky[i] * ky[i] * ey[i]) * rx
+                hxy += kye * rkx
+            gx = 0j
+            hxx = 0j
+            for j in range(w):
+                gx += y_resp[j] * kex[j]
+                hxx += y_resp[j] * (kx[j] * kx[j] * ex[j])
+            ival = 1j * f
+            grad_y = -gy.imag
+            grad_x = -gx.imag
+            h_yy = (-hyy + ival).real
+            h_xx = (-hxx + ival).real
+            h_xy = (-hxy).real
+            det = h_yy * h_xx - h_xy * h_xy
+            step_y = (h_xx * grad_y - h_xy * grad_x) / det
+            step_x = (h_yy * grad_x - h_xy * grad_y) / det
+            y = y - step_y
+            x = x - step_x
+            for i in range(h):
+                ey[i] = np.exp(1j * ky[i] * y)
+            for j in range(w):
+                ex[j] = np.exp(1j * kx[j] * x)
+            if tol > 0 and abs(step_y) < tol and abs(step_x) < tol:
+                break
+        for j in range(w):
+            acc = 0j
+            for i in range(h):
+                acc += ey[i] * rf[s, i, j]
+            y_resp[j] = acc
+        f = 0j
+        for j in range(w):
+            f += y_resp[j] * ex[j]
+        final[s] = f.real
+        pos_y[s] = y
+        pos_x[s] = x
+    return pos_y, pos_x, final

@@ -1,0 +1,220 @@
+"""A reusable 1-D DSST scale filter, as ADTrack runs it (``init_scale.m``, ``crop_scale_sample.m``,
+``search_scale.m``, ``shift_sample_scale.m``, ``tracker.m:80-89``).
+
+Coordinates: ``pos`` is the target centre in MATLAB 1-based (row, col); sizes are (h, w).
+
+Samples: one crop of the largest scale is taken around ``pos`` (replicate padding), optionally passed
+through ``preprocess`` (ADTrack's enhancer), and each of the ``num_scales`` scale crops is cut from
+its centre, resized to ``scale_model_sz`` with mexResize 'auto', described by fHOG (cell 4,
+channels 1..31), flattened and multiplied by ``hann(num_scales)[s]``.
+
+Update sample: the reference (``shift_sample_scale.m``) does not re-extract it; it shifts the columns
+of the detection sample by the recovered scale offset, divides out and re-applies the window
+(``/(w + 1e-5)``, so the zero-window edge columns stay 0), re-extracts only the missing edge scales
+from the raw frame (no ``preprocess``), and in the negative-shift branch leaves those new columns
+unwindowed. ``update_sample="reextract"`` (the default) instead extracts a fresh sample at the new
+position and scale, as DSST does; ``update_sample="shift"`` reproduces the reference behaviour.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.fft as sfft
+
+from ..errors import ConfigError
+from .labels import scale_label_1d
+from .sampling import crop, mex_resize
+from .windows import hann
+
+FeatureFn = Callable[[np.ndarray], np.ndarray]
+Preprocess = Callable[[np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class ScaleFilterConfig:
+    """DSST scale-filter parameters (ADTrack dark-mode values by default)."""
+
+    num_scales: int = 33
+    scale_step: float = 1.03
+    scale_sigma_factor: float = 0.51
+    learning_rate: float = 0.023
+    scale_lambda: float = 1e-4
+    scale_model_max_area: float = 512.0
+    scale_model_factor: float = 1.0
+    cell_size: int = 4
+    hog_channels: int = 31
+    update_sample: str = "reextract"  # or "shift" (the reference's shift_sample_scale)
+
+    def __post_init__(self) -> None:
+        if self.num_scales < 1:
+            raise ConfigError(f"num_scales must be >= 1, got {self.num_scales}")
+        if not self.scale_step > 1.0:
+            raise ConfigError(f"scale_step must be > 1, got {self.scale_step}")
+        if self.update_sample not in ("reextract", "shift"):
+            raise ConfigError(f"update_sample must be 'reextract' or 'shift', got {self.update_sample!r}")
+
+
+def _default_features(cell_size: int, channels: int) -> FeatureFn:
+    from ..features import fhog
+
+    def describe(patch: np.ndarray) -> np.ndarray:
+        return fhog(patch, cell_size=cell_size)[:, :, :channels]
+
+    return describe
+
+
+class ScaleFilter:
+    """DSST scale estimation around a given position.
+
+    Parameters
+    ----------
+    config: the parameters.
+    target_sz: initial target size (h, w) in pixels (``floor(wsize)``); sets ``scale_model_sz``.
+    base_target_sz: target size at scale factor 1 (the tracker's ``base_target_sz``).
+    search_sz: the tracker's search-window size ``sz`` (h, w), for the minimum scale factor.
+    image_hw: frame size, for the maximum scale factor.
+    preprocess: optional callable on the max-scale uint8 crop (HxWx3) returning a uint8 image of
+        the same size (ADTrack's SSE + im2uint8 in dark mode).
+    features: optional patch -> (h, w, c) feature map; defaults to fHOG channels 1..31.
+    """
+
+    def __init__(
+        self,
+        config: ScaleFilterConfig,
+        target_sz: tuple[float, float],
+        base_target_sz: tuple[float, float],
+        search_sz: tuple[float, float],
+        image_hw: tuple[int, int],
+        preprocess: Preprocess | None = None,
+        features: FeatureFn | None = None,
+    ) -> None:
+        c = config
+        self.config = c
+        n = c.num_scales
+        sigma = math.sqrt(n) * c.scale_sigma_factor
+        self.ysf = np.fft.fft(scale_label_1d(n, sigma)).astype(np.complex64)
+        win = hann(n + 1)[1:] if n % 2 == 0 else hann(n)
+        self.window = win.astype(np.float32)
+        self.scale_factors = c.scale_step ** (math.ceil(n / 2) - np.arange(1, n + 1, dtype=np.float64))
+        ts = np.asarray(target_sz, dtype=np.float64)
+        factor = c.scale_model_factor
+        if factor**2 * np.prod(ts) > c.scale_model_max_area or np.prod(ts) > c.scale_model_max_area:
+            factor = math.sqrt(c.scale_model_max_area / np.prod(ts))
+        self.scale_model_sz = np.maximum(np.floor(ts * factor), 2).astype(int)
+        self.base_target_sz = np.asarray(base_target_sz, dtype=np.float64)
+        step = c.scale_step
+        sz = np.asarray(search_sz, dtype=np.float64)
+        self.min_scale_factor = step ** math.ceil(math.log(np.max(5.0 / sz)) / math.log(step))
+        self.max_scale_factor = step ** math.floor(
+            math.log(np.min(np.asarray(image_hw, dtype=np.float64) / self.base_target_sz)) / math.log(step)
+        )
+        self.preprocess = preprocess
+        self.features = features or _default_features(c.cell_size, c.hog_channels)
+        self.sf_num: np.ndarray | None = None
+        self.sf_den: np.ndarray | None = None
+        self._last_sample: np.ndarray | None = None
+        self._last_index: int | None = None
+
+    # -- samples -------------------------------------------------------------------------------
+    def _describe(self, patch: np.ndarray) -> np.ndarray:
+        resized = mex_resize(patch, self.scale_model_sz)
+        return np.asarray(self.features(resized), dtype=np.float32).reshape(-1)
+
+    def sample(self, image: np.ndarray, pos: tuple[float, float], current_scale: float) -> np.ndarray:
+        """``crop_scale_sample``: the (D, num_scales) windowed sample at ``pos`` and ``current_scale``."""
+        factors = current_scale * self.scale_factors
+        max_sz = np.floor(self.base_target_sz * factors.max()).astype(int)
+        base = crop(image, pos, max_sz)
+        if base.shape[0] < 2 or base.shape[1] < 2 or _constant_indices(image, pos, max_sz):
+            return self._zero_sample()
+        if self.preprocess is not None:
+            base = self.preprocess(np.ascontiguousarray(base))
+        centre = (base.shape[0] // 2, base.shape[1] // 2)  # floor(size/2), 1-based centre
+        cols = []
+        for s, f in enumerate(factors):
+            patch_sz = np.floor(self.base_target_sz * f).astype(int)
+            cols.append(self._describe(crop(base, centre, patch_sz)) * self.window[s])
+        return np.stack(cols, axis=1)
+
+    def _zero_sample(self) -> np.ndarray:
+        cells = (self.scale_model_sz // self.config.cell_size).prod()
+        return np.zeros((int(cells) * self.config.hog_channels, self.config.num_scales), np.float32)
+
+    def _raw_scale_column(self, image: np.ndarray, pos: tuple[float, float], factor: float) -> np.ndarray:
+        patch_sz = np.maximum(np.floor(self.base_target_sz * factor), 2).astype(int)
+        return self._describe(crop(image, pos, patch_sz))
+
+    def shifted_sample(
+        self, image: np.ndarray, pos: tuple[float, float], current_scale: float, xs: np.ndarray, index: int
+    ) -> np.ndarray:
+        """``shift_sample_scale``: reuse detection sample ``xs`` whose best scale was ``index`` (0-based)."""
+        n = self.config.num_scales
+        win = self.window
+        factors = current_scale * self.scale_factors
+        shift = index + 1 - math.ceil(n / 2)
+        if shift == 0:
+            return xs.copy()
+        out = np.zeros_like(xs)
+        if shift > 0:
+            j = np.arange(n - shift)
+            out[:, j] = xs[:, j + shift] / (win[j + shift] + 1e-5) * win[j]
+            for i in range(n - shift, n):
+                out[:, i] = self._raw_scale_column(image, pos, factors[i]) * win[i]
+        else:
+            j = np.arange(n + shift)
+            out[:, j - shift] = xs[:, j] / (win[j] + 1e-5) * win[j - shift]
+            for i in range(-shift):
+                out[:, i] = self._raw_scale_column(image, pos, factors[i])  # reference: no window here
+        return out
+
+    # -- filter ----------------------------------------------------------------------------------
+    def response(self, xs: np.ndarray) -> np.ndarray:
+        """``real(ifft(sum_d sf_num .* xsf ./ (sf_den + lambda)))`` over the scale axis."""
+        if self.sf_num is None or self.sf_den is None:
+            raise RuntimeError("scale filter used before its first update")
+        xsf = sfft.fft(xs, axis=1, workers=1)
+        num = np.einsum("ds,ds->s", self.sf_num, xsf)
+        return np.real(sfft.ifft(num / (self.sf_den + self.config.scale_lambda), workers=1))
+
+    def detect(self, image: np.ndarray, pos: tuple[float, float], current_scale: float) -> tuple[float, int]:
+        """``search_scale``: the new, clamped scale factor and the recovered scale index (0-based)."""
+        xs = self.sample(image, pos, current_scale)
+        resp = self.response(xs)
+        index = int(np.argmax(resp))  # first maximum
+        new_scale = current_scale * float(self.scale_factors[index])
+        new_scale = min(max(new_scale, self.min_scale_factor), self.max_scale_factor)
+        self._last_sample, self._last_index = xs, index
+        return new_scale, index
+
+    def update(self, image: np.ndarray, pos: tuple[float, float], current_scale: float) -> None:
+        """Train (first call) or interpolate the model with the sample at ``pos``/``current_scale``."""
+        if self.sf_num is None or self._last_sample is None or self.config.update_sample == "reextract":
+            xs = self.sample(image, pos, current_scale)
+        else:
+            assert self._last_index is not None
+            xs = self.shifted_sample(image, pos, current_scale, self._last_sample, self._last_index)
+        xsf = sfft.fft(xs, axis=1, workers=1)
+        new_num = self.ysf[None, :] * np.conj(xsf)
+        new_den = np.einsum("ds,ds->s", xsf.real, xsf.real) + np.einsum("ds,ds->s", xsf.imag, xsf.imag)
+        if self.sf_num is None or self.sf_den is None:
+            self.sf_num, self.sf_den = new_num, new_den
+        else:
+            lr = self.config.learning_rate
+            self.sf_num = (1 - lr) * self.sf_num + lr * new_num
+            self.sf_den = (1 - lr) * self.sf_den + lr * new_den
+        self._last_sample = None
+
+
+def _constant_indices(image: np.ndarray, pos: tuple[float, float], size_hw: np.ndarray) -> bool:
+    """The reference returns a zero sample when the clamped crop collapses to one row or column."""
+    rows, cols = image.shape[0], image.shape[1]
+    h, w = int(size_hw[0]), int(size_hw[1])
+    top = math.floor(pos[0]) - h // 2
+    left = math.floor(pos[1]) - w // 2
+    row_span = min(top + h - 1, rows - 1) - max(top, 0)
+    col_span = min(left + w - 1, cols - 1) - max(left, 0)
+    return row_span <= 0 or col_span <= 0

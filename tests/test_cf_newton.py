@@ -1,0 +1,97 @@
+"""resp_newton: the numba kernel against a direct numpy transcription, sub-cell accuracy, scale choice."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from adtrack.cf import centered_offsets, fft2, gaussian_label_2d, grid_argmax, resp_newton, shift_sample
+
+
+def _reference_newton(response: np.ndarray, responsef: np.ndarray, iterations: int
+                      ) -> tuple[float, float, int]:
+    """Plain numpy transcription of resp_newton.m (matrix products per scale)."""
+    h, w, n = response.shape
+    ky = centered_offsets(h)[None, :]
+    kx = centered_offsets(w)[:, None]
+    out = []
+    for s in range(n):
+        r = response[:, :, s]
+        R = responsef[:, :, s].astype(np.complex128)
+        idx = np.argmax(r.ravel(order="F"))
+        row, col = idx % h, idx // h
+        y0 = 2 * np.pi * (np.mod(row + (h - 1) // 2, h) - (h - 1) // 2) / h
+        x0 = 2 * np.pi * (np.mod(col + (w - 1) // 2, w) - (w - 1) // 2) / w
+        y, x = y0, x0
+        ey, ex = np.exp(1j * ky * y), np.exp(1j * kx * x)
+        for _ in range(iterations):
+            y_resp = ey @ R
+            resp_x = R @ ex
+            grad_y = -np.imag((ky * ey) @ resp_x)[0, 0]
+            grad_x = -np.imag(y_resp @ (kx * ex))[0, 0]
+            ival = 1j * (ey @ resp_x)
+            h_yy = np.real(-(ky**2 * ey) @ resp_x + ival)[0, 0]
+            h_xx = np.real(-y_resp @ (kx**2 * ex) + ival)[0, 0]
+            h_xy = np.real(-(ky * ey) @ (R @ (kx * ex)))[0, 0]
+            det = h_yy * h_xx - h_xy * h_xy
+            y = y - (h_xx * grad_y - h_xy * grad_x) / det
+            x = x - (h_yy * grad_x - h_xy * grad_y) / det
+            ey, ex = np.exp(1j * ky * y), np.exp(1j * kx * x)
+        score = np.real(ey @ R @ ex)[0, 0] / (h * w)
+        if score < r.max():
+            score, y, x = r.max(), y0, x0
+        out.append((score, y, x))
+    sind = int(np.argmax([o[0] for o in out]))
+    _, y, x = out[sind]
+    def wrap(v: float, n: int) -> float:
+        return ((v + np.pi) % (2 * np.pi) - np.pi) / (2 * np.pi) * n
+
+    return wrap(y, h), wrap(x, w), sind
+
+
+def _shifted_peaks(size: tuple[int, int], shifts: list[tuple[float, float]], amps: list[float]):
+    ky, kx = centered_offsets(size[0]), centered_offsets(size[1])
+    base = fft2(gaussian_label_2d(size, 2.0))
+    fs = []
+    for (dy, dx), a in zip(shifts, amps, strict=True):
+        # shift_sample with +s moves the content by -s: put the peak at (dy, dx)
+        fs.append(a * shift_sample(base, (-2 * np.pi * dy / size[0], -2 * np.pi * dx / size[1]), ky, kx))
+    responsef = np.stack(fs, axis=2)
+    response = np.real(np.fft.ifft2(responsef, axes=(0, 1)))
+    return response, responsef
+
+
+def test_grid_argmax_is_column_major_first() -> None:
+    r = np.zeros((4, 5, 1))
+    r[2, 1, 0] = r[1, 3, 0] = 1.0  # tie: MATLAB's max picks column 1 first
+    rows, cols, vals = grid_argmax(r)
+    assert (rows[0], cols[0], vals[0]) == (2, 1, 1.0)
+
+
+@pytest.mark.parametrize("iterations", [5, 50])
+def test_kernel_matches_numpy_transcription(iterations: int) -> None:
+    rng = np.random.default_rng(3)
+    response, responsef = _shifted_peaks((20, 24), [(3.3, -2.6), (-1.2, 4.7), (0.4, 0.2)], [1.0, 1.05, 0.9])
+    response = response + 0.01 * rng.standard_normal(response.shape)
+    responsef = np.fft.fft2(response, axes=(0, 1))
+    ref = _reference_newton(response, responsef, iterations)
+    got = resp_newton(response, responsef, iterations)
+    assert got.scale_index == ref[2]
+    assert got.row == pytest.approx(ref[0], abs=1e-6) and got.col == pytest.approx(ref[1], abs=1e-6)
+
+
+def test_subcell_peak_and_best_scale() -> None:
+    response, responsef = _shifted_peaks((40, 40), [(2.3, -5.6), (-3.25, 1.4)], [1.0, 1.2])
+    peak = resp_newton(response, responsef, 50)
+    assert peak.scale_index == 1
+    assert peak.row == pytest.approx(-3.25, abs=0.05) and peak.col == pytest.approx(1.4, abs=0.05)
+    assert peak.score >= response[:, :, 1].max()
+    single = resp_newton(response[:, :, 0], responsef[:, :, 0], 5)
+    assert single.scale_index == 0
+    assert single.row == pytest.approx(2.3, abs=0.05) and single.col == pytest.approx(-5.6, abs=0.05)
+
+
+def test_zero_iterations_gives_grid_peak() -> None:
+    response, responsef = _shifted_peaks((16, 16), [(3.0, -2.0)], [1.0])
+    peak = resp_newton(response, responsef, 0)
+    assert (peak.row, peak.col) == pytest.approx((3.0, -2.0), abs=1e-9)
