@@ -1,0 +1,157 @@
+"""Accuracy and speed of ADTrack, BACF and OpenCV CSRT on the shared annotated sequences, by day and
+on night versions rendered with :func:`adtrack.synthetic.low_light`.
+
+Prints DP@20px / AUC / FPS per sequence and the means over sequences (OTB MATLAB toolkit
+convention, :mod:`adtrack.evaluation.metrics`). Trackers run single-threaded; frame decoding and the
+night rendering stay outside the timed region.
+
+Examples::
+
+    ADTRACK_SHARED=/work/shared .venv/bin/python benchmarks/accuracy.py
+    .venv/bin/python benchmarks/accuracy.py --trackers adtrack,adtrack_aed --conditions night \\
+        --sequences wakeboard7,S0601 --max-frames 50
+    .venv/bin/python benchmarks/accuracy.py --trackers adtrack --set adtrack:schedule=paper
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import os
+import sys
+import time
+from collections.abc import Sequence as Seq
+from dataclasses import dataclass
+
+# numba refuses a changed NUMBA_NUM_THREADS once its threads run, so only set it before the import
+if "numba" not in sys.modules:
+    for _name in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+        os.environ.setdefault(_name, "1")
+
+import numpy as np  # noqa: E402
+
+import adtrack  # noqa: E402
+from adtrack.datasets.loaders import shared_sequences  # noqa: E402
+from adtrack.datasets.sequence import Sequence  # noqa: E402
+from adtrack.evaluation.metrics import SequenceScore, aggregate, evaluate_sequence  # noqa: E402
+from adtrack.evaluation.runner import single_threaded  # noqa: E402
+from adtrack.synthetic import low_light  # noqa: E402
+
+DEFAULT_TRACKERS = ("adtrack", "bacf", "opencv_csrt")
+ALIASES = {"csrt": "opencv_csrt"}
+
+
+@dataclass
+class Run:
+    tracker: str
+    condition: str
+    score: SequenceScore
+    mode: str | None
+
+
+def _parse_sets(items: Seq[str]) -> dict[str, dict[str, object]]:
+    """``tracker:key=value`` overrides; values are Python literals when they parse, else strings."""
+    out: dict[str, dict[str, object]] = {}
+    for item in items:
+        try:
+            name, assignment = item.split(":", 1)
+            key, raw = assignment.split("=", 1)
+        except ValueError:
+            raise SystemExit(f"--set expects tracker:key=value, got {item!r}") from None
+        try:
+            value: object = ast.literal_eval(raw)
+        except (ValueError, SyntaxError):
+            value = raw
+        out.setdefault(ALIASES.get(name, name), {})[key] = value
+    return out
+
+
+def run_tracker(name: str, seq: Sequence, frames: list[np.ndarray], overrides: dict[str, object]
+                ) -> tuple[np.ndarray, float, str | None]:
+    """Boxes (0-based), tracker seconds (init + updates) and the decided mode, if any."""
+    tracker = adtrack.create(name, **overrides)
+    boxes = np.empty((len(frames), 4))
+    boxes[0] = seq.init_box
+    with single_threaded():
+        t0 = time.perf_counter()
+        tracker.init(frames[0], seq.init_box)
+        for i in range(1, len(frames)):
+            boxes[i] = tracker.update(frames[i])
+        seconds = time.perf_counter() - t0
+    return boxes, seconds, getattr(tracker, "mode", None)
+
+
+def _frames(seq: Sequence, n: int, condition: str) -> list[np.ndarray]:
+    frames = [seq.frame(i) for i in range(n)]
+    if condition == "night":
+        frames = [low_light(f, seed=i) for i, f in enumerate(frames)]
+    return frames
+
+
+def _print_table(runs: list[Run], trackers: list[str], conditions: list[str]) -> None:
+    for condition in conditions:
+        print(f"\n== {condition} ==")
+        print(f"{'tracker':<16}{'sequence':<28}{'mode':<7}{'DP':>7}{'AUC':>7}{'FPS':>8}")
+        for name in trackers:
+            chosen = [r for r in runs if r.tracker == name and r.condition == condition]
+            for r in chosen:
+                fps = r.score.fps or 0.0
+                print(f"{name:<16}{r.score.sequence:<28}{r.mode or '-':<7}{r.score.dp:7.3f}"
+                      f"{r.score.auc:7.3f}{fps:8.1f}")
+            if chosen:
+                agg = aggregate([r.score for r in chosen])
+                prec = agg.precision[20]
+                print(f"{name:<16}{'MEAN (' + str(len(chosen)) + ' seqs)':<28}{'':<7}{prec:7.3f}"
+                      f"{float(np.mean(agg.success)):7.3f}{agg.fps or 0.0:8.1f}")
+
+
+def main(argv: Seq[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--trackers", default=",".join(DEFAULT_TRACKERS),
+                    help="comma-separated registered names (csrt = opencv_csrt)")
+    ap.add_argument("--sequences", default="", help="comma-separated name substrings (default: all)")
+    ap.add_argument("--conditions", default="day,night", help="day, night or both")
+    ap.add_argument("--max-frames", type=int, default=0, help="use only the first N frames (0 = all)")
+    ap.add_argument("--set", action="append", default=[], metavar="TRACKER:KEY=VALUE",
+                    help="configuration override, repeatable (e.g. adtrack:schedule=paper)")
+    ap.add_argument("--label", action="append", default=[], metavar="LABEL=TRACKER",
+                    help="run TRACKER under the name LABEL (so one tracker can run with two --set)")
+    args = ap.parse_args(argv)
+
+    labels = dict(item.split("=", 1) for item in args.label)
+    trackers = [ALIASES.get(t, t) for t in args.trackers.split(",") if t]
+    overrides = _parse_sets(args.set)
+    available = set(adtrack.available())
+    for t in trackers:
+        if labels.get(t, t) not in available:
+            raise SystemExit(f"unknown tracker {t!r}; available: {', '.join(sorted(available))}")
+    conditions = [c for c in args.conditions.split(",") if c]
+    if any(c not in ("day", "night") for c in conditions):
+        raise SystemExit(f"--conditions takes day and/or night, got {args.conditions!r}")
+    seqs = shared_sequences()
+    wanted = [s for s in args.sequences.split(",") if s]
+    if wanted:
+        seqs = [s for s in seqs if any(w.lower() in f"{s.dataset}/{s.name}".lower() for w in wanted)]
+    if not seqs:
+        raise SystemExit("no shared sequences selected")
+
+    runs: list[Run] = []
+    for seq in seqs:
+        n = len(seq) if args.max_frames <= 0 else min(len(seq), args.max_frames)
+        gt = seq.ground_truth[:n]
+        for condition in conditions:
+            frames = _frames(seq, n, condition)
+            for name in trackers:
+                boxes, seconds, mode = run_tracker(labels.get(name, name), seq, frames,
+                                                   overrides.get(name, {}))
+                score = evaluate_sequence(boxes, gt, f"{seq.dataset}/{seq.name}", seconds=seconds)
+                runs.append(Run(name, condition, score, mode))
+                print(f"{condition:<6}{name:<16}{seq.dataset}/{seq.name:<22}{mode or '-':<7}"
+                      f"DP {score.dp:.3f} AUC {score.auc:.3f} FPS {score.fps or 0.0:.1f}",
+                      file=sys.stderr, flush=True)
+    _print_table(runs, trackers, conditions)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

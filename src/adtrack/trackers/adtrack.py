@@ -1,0 +1,283 @@
+"""ADTrack (Li, Fu et al., IEEE TMC "All-Day Object Tracking for Unmanned Aerial Vehicle").
+
+A BACF-based tracker with four modules (spec sections 2-7, as the authors' MATLAB code runs them):
+illumination adaptation (day/night decided once on the first frame), the SSE low-light enhancer
+(night mode), a target-aware mask from the enhancer's illumination change, and dual filters (context
+and target-focused) trained jointly with a mutual constraint eta and fused at detection with weight
+psi. Scale comes from a DSST scale filter. Every module has a switch, so the paper's ablation
+variants are configuration (registered as ``adtrack_aed``, ``adtrack_ae``, ``adtrack_a``,
+``adtrack_b_day`` and ``adtrack_b_dark``).
+
+Internal state follows the MATLAB code: positions are 1-based (row, col) and sizes (h, w); only the
+output box is converted to the API's 0-based (x, y, w, h).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from ..boxes import Box
+from ..cf.dual_admm import DualADMMSettings, train_dual
+from ..cf.fourier import frequency_grids, half_to_full, irfft2, rfft2, shift_sample
+from ..cf.labels import gaussian_label_2d
+from ..cf.newton import resp_newton
+from ..cf.sampling import extract_patch, matlab_round
+from ..cf.scale_filter import ScaleFilter, ScaleFilterConfig
+from ..cf.windows import trimmed_hann2d
+from ..enhancement import enhance_uint8, sse
+from ..errors import ConfigError
+from ..illumination import decide_mode
+from ..mask import mask_to_cells, target_aware_mask
+from ..registry import register
+from .base import Tracker
+
+ModeName = Literal["auto", "day", "night"]
+
+
+@dataclass(frozen=True)
+class ModeParams:
+    """The values ADTrack switches between day and night (``run_ADTrack_v2.m:60-95``)."""
+
+    eta: float  # mutual constraint between the two filters (the paper's mu)
+    psi: float  # weight of the target-focused response
+    learning_rate: float
+    scale_learning_rate: float
+    output_sigma_factor: float
+    ratio: float  # centre region (fraction of the target size) for the mask statistics
+    scale_sigma_factor: float
+
+
+DAY_PARAMS = ModeParams(eta=280.0, psi=0.02, learning_rate=0.032, scale_learning_rate=0.016,
+                        output_sigma_factor=0.058, ratio=0.76, scale_sigma_factor=0.50)
+NIGHT_PARAMS = ModeParams(eta=180.0, psi=0.01, learning_rate=0.024, scale_learning_rate=0.023,
+                          output_sigma_factor=0.051, ratio=0.75, scale_sigma_factor=0.51)
+
+
+@dataclass(frozen=True)
+class ADTrackConfig:
+    """ADTrack's parameters; defaults are the authors' code (spec section 2).
+
+    Module switches (the ablations): ``weighted_response`` (psi in detection), ``dual_constraint``
+    (eta in training), ``enhance`` (SSE in night mode), ``mode`` ("auto" = illumination adaptation).
+    Departures from the reference code, all off by default: ``schedule="paper"``,
+    ``fix_lm_penalty``, ``scale_reextract_update``.
+    """
+
+    mode: ModeName = "auto"
+    tau: float = 0.148  # night when the first frame's log-average luminance is below tau
+    luminance_delta: float = 0.001
+    day: ModeParams = DAY_PARAMS
+    night: ModeParams = NIGHT_PARAMS
+    # modules
+    enhance: bool = True
+    dual_constraint: bool = True
+    weighted_response: bool = True
+    mask_k: float = 1.0  # band half-width of the mask in standard deviations (paper: 3)
+    # features and sizes
+    features: tuple[str, ...] = ("gray", "fhog", "cn")
+    cn_table_path: str | None = None
+    cell_size: int = 4
+    search_area_scale: float = 5.0
+    template_size: int = 160  # every search patch is resampled to template_size^2 pixels
+    # training
+    admm_iterations: int = 3
+    admm_iterations_target: int = 3
+    admm_lambda: float = 0.01
+    admm_lambda_target: float = 0.01
+    admm_mu: float = 1.0
+    admm_mu_target: float = 1.0
+    admm_beta: float = 10.0
+    admm_mu_max: float = 1e4
+    schedule: Literal["reference", "paper"] = "reference"
+    fix_lm_penalty: bool = False
+    # detection
+    newton_iterations: int = 5
+    motion_prediction: bool = True
+    # scale filter
+    num_scales: int = 33
+    scale_step: float = 1.03
+    scale_model_max_area: float = 512.0
+    scale_model_factor: float = 1.0
+    scale_lambda: float = 1e-4
+    scale_reextract_update: bool = False  # departure: fresh update sample instead of shifted columns
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("auto", "day", "night"):
+            raise ConfigError(f"mode must be 'auto', 'day' or 'night', got {self.mode!r}")
+        if self.schedule not in ("reference", "paper"):
+            raise ConfigError(f"schedule must be 'reference' or 'paper', got {self.schedule!r}")
+        for name in ("day", "night"):
+            if not isinstance(getattr(self, name), ModeParams):
+                raise ConfigError(f"{name} must be ModeParams (override it with a dict of fields)")
+        if self.cell_size < 1 or self.template_size < 2 * self.cell_size:
+            raise ConfigError(f"template_size {self.template_size} / cell_size {self.cell_size} invalid")
+        if not self.search_area_scale > 0:
+            raise ConfigError(f"search_area_scale must be > 0, got {self.search_area_scale}")
+        if self.admm_iterations < 0 or self.admm_iterations_target < 0 or self.newton_iterations < 0:
+            raise ConfigError("iteration counts must be >= 0")
+        if not self.mask_k > 0:
+            raise ConfigError(f"mask_k must be > 0, got {self.mask_k}")
+
+    def params_for(self, mode: str) -> ModeParams:
+        return self.night if mode == "night" else self.day
+
+
+class ADTrack(Tracker):
+    """ADTrack; ``mode`` ("day"/"night") is set by ``init`` and stays fixed for the sequence."""
+
+    name = "adtrack"
+
+    def __init__(self, config: ADTrackConfig | None = None) -> None:
+        super().__init__(config or ADTrackConfig())
+        self.config: ADTrackConfig
+        from ..features import FeatureStack
+
+        c = self.config
+        self._features = FeatureStack(names=tuple(c.features), cell_size=c.cell_size,
+                                      cn_table_path=c.cn_table_path)
+        self.mode: str | None = None
+        self.params: ModeParams | None = None
+
+    # -- set-up ----------------------------------------------------------------------------------
+    def _init(self, frame: np.ndarray, box: Box) -> None:
+        c = self.config
+        self.mode = decide_mode(frame, c.tau, c.luminance_delta) if c.mode == "auto" else c.mode
+        p = self.params = c.params_for(self.mode)
+        self._eta = p.eta if c.dual_constraint else 0.0
+        self._psi = p.psi if c.weighted_response else 0.0
+        self._use_target = self._eta != 0.0 or self._psi != 0.0
+        self._enhance = self.mode == "night" and c.enhance
+
+        wsize = np.array([box.h, box.w], dtype=np.float64)
+        init_pos = np.array([box.y + 1.0, box.x + 1.0]) + np.floor(wsize / 2)  # 1-based
+        self._pos = np.floor(init_pos)
+        target_sz = np.maximum(np.floor(wsize), 1.0)
+        search_area = float(np.prod(wsize * c.search_area_scale))
+        self._csf = math.sqrt(search_area / float(c.template_size) ** 2)
+        self._base_target_sz = target_sz / self._csf
+        cell = c.cell_size
+        side = math.sqrt(float(np.prod(self._base_target_sz * c.search_area_scale)))  # 'square'
+        side = float(matlab_round(side / cell) * cell)
+        self._sz = np.array([side, side])
+        self._use_sz = (int(side // cell), int(side // cell))
+        support = np.floor(self._base_target_sz / cell)
+        self._support = (int(min(max(support[0], 1), self._use_sz[0])),
+                         int(min(max(support[1], 1), self._use_sz[1])))
+
+        sigma = math.sqrt(max(float(np.prod(support)), 1.0)) * p.output_sigma_factor
+        y = gaussian_label_2d(self._use_sz, sigma)
+        self._yf = rfft2(y).astype(np.complex64)
+        self._window = trimmed_hann2d(self._use_sz)[:, :, None]
+        self._ky, self._kx_half = frequency_grids(self._use_sz, half=True)
+        self._ky_full, self._kx_full = frequency_grids(self._use_sz)
+        self._admm = DualADMMSettings(
+            iterations=c.admm_iterations, iterations_target=c.admm_iterations_target,
+            lam=c.admm_lambda, lam_target=c.admm_lambda_target, mu=c.admm_mu, mu_target=c.admm_mu_target,
+            beta=c.admm_beta, mu_max=c.admm_mu_max, eta=self._eta, schedule=c.schedule,
+            fix_lm_penalty=c.fix_lm_penalty,
+        )
+        self._velocity = np.zeros(2)
+
+        scale_cfg = ScaleFilterConfig(
+            num_scales=c.num_scales, scale_step=c.scale_step, scale_sigma_factor=p.scale_sigma_factor,
+            learning_rate=p.scale_learning_rate, scale_lambda=c.scale_lambda,
+            scale_model_max_area=c.scale_model_max_area, scale_model_factor=c.scale_model_factor,
+            cell_size=4, update_sample="reextract" if c.scale_reextract_update else "shift",
+        )
+        self._scale = ScaleFilter(
+            scale_cfg, tuple(target_sz), tuple(self._base_target_sz), tuple(self._sz), frame.shape[:2],
+            preprocess=enhance_uint8 if self._enhance else None,
+        )
+
+        self._target_sz = matlab_round(self._base_target_sz * self._csf)
+        xf, xf_m = self._sample(frame, self._pos)
+        self._model_xf, self._model_xf_m = xf, xf_m
+        self._train()
+        self._scale.update(frame, tuple(self._pos), self._csf)
+
+    # -- per frame -------------------------------------------------------------------------------
+    def _sample(self, frame: np.ndarray, center: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+        """Features' half spectra (context and masked) of the search patch around ``center``."""
+        c = self.config
+        crop_sz = matlab_round(self._sz * self._csf)
+        patch = extract_patch(frame, tuple(center), crop_sz, self._sz.astype(int))
+        if self._use_target or self._enhance:
+            patch, delta = sse(patch, enhance=self._enhance)
+        x = self._features(patch)
+        xw = x * self._window
+        xf = rfft2(xw).astype(np.complex64, copy=False)
+        if not self._use_target:
+            return xf, None
+        tsz = matlab_round(self._target_sz / self._csf)
+        mask = target_aware_mask(delta, (float(tsz[0]), float(tsz[1])), self.params.ratio, c.mask_k)
+        cells = mask_to_cells(mask, x.shape[:2])
+        xf_m = rfft2(xw * cells[:, :, None]).astype(np.complex64, copy=False)
+        return xf, xf_m
+
+    def _train(self) -> None:
+        self._g_f, self._g_f_m = train_dual(
+            self._model_xf, self._model_xf_m if self._use_target else None, self._yf,
+            self._use_sz, self._support, self._admm, half=True,
+        )
+
+    def _response(self, xtf: np.ndarray, xtf_m: np.ndarray | None) -> np.ndarray:
+        rf = np.einsum("ijk,ijk->ij", np.conj(self._g_f), xtf)
+        if self._psi != 0.0 and xtf_m is not None and self._g_f_m is not None:
+            rf += self._psi * np.einsum("ijk,ijk->ij", np.conj(self._g_f_m), xtf_m)
+        return rf
+
+    def _update(self, frame: np.ndarray) -> tuple[float, float, float, float]:
+        c = self.config
+        p = self.params
+        assert p is not None
+        pos_pre = self._pos
+        center = pos_pre + self._velocity if c.motion_prediction else pos_pre
+        xtf, xtf_m = self._sample(frame, center)
+        rf = self._response(xtf, xtf_m)
+        response = irfft2(rf, self._use_sz)
+        rf_full = half_to_full(rf, self._use_sz[1])
+        peak = resp_newton(response, rf_full, c.newton_iterations, self._ky_full, self._kx_full)
+        translation = matlab_round(np.array([peak.row, peak.col]) * c.cell_size * self._csf)
+        self._pos = center + translation
+        self._velocity = self._pos - pos_pre
+
+        self._csf, _ = self._scale.detect(frame, tuple(self._pos), self._csf)
+        self._target_sz = matlab_round(self._base_target_sz * self._csf)
+
+        shift = 2.0 * np.pi * translation / (self._csf * self._sz)
+        lr = p.learning_rate
+        xf = shift_sample(xtf, (shift[0], shift[1]), self._ky, self._kx_half)
+        self._model_xf = (1 - lr) * self._model_xf + lr * xf
+        if xtf_m is not None:
+            xf_m = shift_sample(xtf_m, (shift[0], shift[1]), self._ky, self._kx_half)
+            self._model_xf_m = (1 - lr) * self._model_xf_m + lr * xf_m
+        self._train()
+        self._scale.update(frame, tuple(self._pos), self._csf)
+        return self._box()
+
+    def _box(self) -> tuple[float, float, float, float]:
+        h, w = float(self._target_sz[0]), float(self._target_sz[1])
+        # MATLAB rect [x - w/2, y - h/2, w, h] in 1-based pixels -> 0-based
+        return (float(self._pos[1]) - w / 2 - 1.0, float(self._pos[0]) - h / 2 - 1.0, w, h)
+
+
+register("adtrack", ADTrack, ADTrackConfig,
+         "ADTrack (TMC): illumination adaptation, SSE enhancer, target-aware mask, dual filters")
+register("adtrack_aed", ADTrack, ADTrackConfig,
+         "ADTrack ablation: no weighted response sum in detection", weighted_response=False)
+register("adtrack_ae", ADTrack, ADTrackConfig,
+         "ADTrack ablation: no weighted response, no dual-filter constraint",
+         weighted_response=False, dual_constraint=False)
+register("adtrack_a", ADTrack, ADTrackConfig,
+         "ADTrack ablation: illumination adaptation only (no enhancer, no dual filters)",
+         weighted_response=False, dual_constraint=False, enhance=False)
+register("adtrack_b_day", ADTrack, ADTrackConfig,
+         "ADTrack baseline with fixed day parameters and none of the proposed modules",
+         mode="day", weighted_response=False, dual_constraint=False, enhance=False)
+register("adtrack_b_dark", ADTrack, ADTrackConfig,
+         "ADTrack baseline with fixed night parameters and none of the proposed modules",
+         mode="night", weighted_response=False, dual_constraint=False, enhance=False)

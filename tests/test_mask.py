@@ -1,0 +1,64 @@
+"""Target-aware mask (spec section 5)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from adtrack.enhancement import sse
+from adtrack.mask import centre_region, mask_to_cells, matlab_round, target_aware_mask, target_box
+
+
+def test_matlab_round_halves_away_from_zero() -> None:
+    assert [matlab_round(v) for v in (0.5, 1.5, 2.5, -0.5, -2.5, 2.49)] == [1, 2, 3, -1, -3, 2]
+
+
+def test_regions_follow_matlab_indexing() -> None:
+    rows, cols = centre_region((160, 160), (40, 20), 0.75)
+    # MATLAB round(80-15):round(80+15) = 65:95 (1-based) -> 64:95 0-based
+    assert (rows.start, rows.stop) == (64, 95)
+    assert (cols.start, cols.stop) == (72, 88)  # round(72.5):round(87.5) = 73:88
+    rows, cols = target_box((160, 160), (40, 21))
+    assert (rows.start, rows.stop) == (59, 100)  # 60:100
+    assert (cols.start, cols.stop) == (69, 91)  # round(69.5):round(90.5) = 70:91
+
+
+def _bright_object_patch() -> np.ndarray:
+    rng = np.random.default_rng(1)
+    patch = rng.integers(2, 8, (160, 160, 3), dtype=np.uint8)
+    patch[60:100, 70:90] = rng.integers(120, 130, (40, 20, 3), dtype=np.uint8)
+    return patch
+
+
+def test_mask_of_bright_object_covers_the_object() -> None:
+    patch = _bright_object_patch()
+    _, delta = sse(patch)
+    mask = target_aware_mask(delta, (40, 20), ratio=0.75, k=1.0)
+    assert set(np.unique(mask)) <= {0.0, 1.0}
+    obj = np.zeros(mask.shape, bool)
+    obj[60:100, 70:90] = True
+    assert mask[obj].mean() > 0.6
+    assert mask[~obj].sum() <= 0.05 * mask.sum() + 42  # at most the border row/col of the box P
+    wide = target_aware_mask(delta, (40, 20), ratio=0.75, k=3.0)
+    assert wide[obj].mean() >= mask[obj].mean()
+
+
+def test_mask_is_zero_outside_box_and_handles_constant_delta() -> None:
+    delta = np.random.default_rng(2).normal(size=(160, 160)).astype(np.float32)
+    mask = target_aware_mask(delta, (30, 30), ratio=0.76)
+    rows, cols = target_box((160, 160), (30, 30))
+    outside = mask.copy()
+    outside[rows, cols] = 0
+    assert outside.sum() == 0
+    assert 0.4 < mask[rows, cols].mean() < 0.9  # about 68% of a normal lies within 1 sigma
+    flat = target_aware_mask(np.zeros((160, 160), np.float32), (30, 30))
+    assert np.all(np.isfinite(flat)) and flat.sum() == 0
+    big = target_aware_mask(delta, (400, 400))  # target larger than the patch: clipped, no error
+    assert big.shape == (160, 160)
+
+
+def test_mask_to_cells_is_block_mean() -> None:
+    mask = np.zeros((160, 160), np.float32)
+    mask[0:2, 0:4] = 1
+    cells = mask_to_cells(mask, (40, 40))
+    assert cells.shape == (40, 40)
+    assert cells[0, 0] == 0.5 and cells.sum() == 0.5
