@@ -27,7 +27,7 @@ def as_rgb_uint8(frame: np.ndarray) -> np.ndarray:
         raise BadFrameError(f"frame is empty (shape {arr.shape})")
     if arr.dtype == np.uint8:
         return np.ascontiguousarray(arr)
-    if arr.dtype == np.uint16:
+    if arr.dtype.kind == "u" and arr.dtype.itemsize == 2:  # any byte order: '>u2' != np.uint16
         return np.ascontiguousarray(((arr.astype(np.float32) * (255.0 / 65535.0)) + 0.5).astype(np.uint8))
     if arr.dtype == np.bool_:
         return np.ascontiguousarray(arr.astype(np.uint8) * 255)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -56,7 +57,7 @@ def _connect(address: str):
 
 
 def run_eval(args: argparse.Namespace) -> int:
-    from ..datasets import load_dataset
+    from ..datasets import DatasetWarning, load_dataset
     from ..evaluation import run_benchmark
 
     check_trackers(args.trackers)
@@ -64,7 +65,14 @@ def run_eval(args: argparse.Namespace) -> int:
     root = Path(args.root).expanduser()
     if not root.is_dir():
         raise DatasetError(f"dataset root {root} is not a folder")
-    dataset = load_dataset(root, kind=args.dataset)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", DatasetWarning)
+        dataset = load_dataset(root, kind=args.dataset)
+    for item in caught:
+        if issubclass(item.category, DatasetWarning):
+            warn(str(item.message))
+        else:
+            warnings.warn_explicit(item.message, item.category, item.filename, item.lineno)
     sequences = list(dataset.sequences)
     if args.sequences:
         by_name = {s.name: s for s in sequences}
@@ -87,6 +95,7 @@ def run_eval(args: argparse.Namespace) -> int:
             scheduler=client,
             progress=not args.no_progress,
             overrides=overrides or None,
+            skip_bad_frames=args.skip_bad_frames,
         )
     finally:
         if client is not None:

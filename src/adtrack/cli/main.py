@@ -187,6 +187,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="TRACKER.KEY=VALUE",
         help="override a parameter of one tracker (repeatable), e.g. adtrack.mode=night",
     )
+    p.add_argument(
+        "--skip-bad-frames",
+        action="store_true",
+        help="skip undecodable frames with a warning, repeating the previous box (default: the "
+        "sequence fails with an error naming the frame)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
 
     p = sub.add_parser(

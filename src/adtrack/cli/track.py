@@ -118,7 +118,10 @@ def run_track(args: argparse.Namespace) -> int:
                 elapsed = time.perf_counter() - start
             else:
                 start = time.perf_counter()
-                box = tracker.update(frame)
+                try:
+                    box = tracker.update(frame)
+                except BadFrameError as exc:  # e.g. the frame size changed: say which frame
+                    raise BadFrameError(f"frame {index} of {source.description}: {exc}") from None
                 elapsed = time.perf_counter() - start
             tracker_seconds += elapsed
             recent.append(elapsed)

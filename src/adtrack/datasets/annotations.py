@@ -18,7 +18,11 @@ from ..errors import AnnotationError
 
 # Any run of commas, semicolons, tabs or spaces separates two values.
 _SPLIT = re.compile(r"[,;\s]+")
-_STRIP = ",; \t\r\n\ufeff"
+# Only CR, LF and CRLF end a line: str.splitlines() also breaks at \f, \v, \x1c-\x1e, \x85 and
+# \u2028, which would make the line numbers in error messages disagree with an editor's.
+_LINES = re.compile(r"\r\n|\r|\n")
+# Leading/trailing separators, any whitespace (\f, \v, NBSP, ...) and a byte-order mark.
+_EDGES = re.compile(r"^[,;\s\ufeff]+|[,;\s\ufeff]+$")
 
 
 def polygon_to_bbox(polygon: np.ndarray) -> np.ndarray:
@@ -38,15 +42,17 @@ def polygon_to_bbox(polygon: np.ndarray) -> np.ndarray:
 def _mask_bbox(line: str, source: str, lineno: int) -> list[float]:
     """Bounding box of a VOT 2020+ RLE mask line ``m<ox>,<oy>,<w>,<h>,<run>,<run>,...``."""
     try:
-        values = [int(t) for t in _SPLIT.split(line[1:].strip(_STRIP))]
+        values = [int(t) for t in _SPLIT.split(_EDGES.sub("", line[1:]))]
     except ValueError as exc:
         raise AnnotationError(f"{source}:{lineno}: malformed VOT mask region") from exc
     if len(values) < 4 or min(values) < 0:
         raise AnnotationError(f"{source}:{lineno}: malformed VOT mask region")
     ox, oy, width, height = values[:4]
-    runs = np.asarray(values[4:], dtype=np.int64)
-    if runs.sum() > width * height:
+    if sum(values[4:]) > width * height:  # Python ints: no overflow
         raise AnnotationError(f"{source}:{lineno}: VOT mask runs exceed its {width}x{height} size")
+    if width * height >= 2**62 or max(ox, oy) >= 2**53:
+        raise AnnotationError(f"{source}:{lineno}: VOT mask region is implausibly large")
+    runs = np.asarray(values[4:], dtype=np.int64)
     # Runs alternate background/foreground, starting with background, row-major over width x height.
     ends = np.cumsum(runs)
     starts = ends - runs
@@ -54,13 +60,18 @@ def _mask_bbox(line: str, source: str, lineno: int) -> list[float]:
     keep = fg_ends > fg_starts
     if not keep.any() or width == 0:
         return [np.nan] * 4
-    flat = np.concatenate([np.arange(s, e) for s, e in zip(fg_starts[keep], fg_ends[keep], strict=True)])
-    rows, cols = flat // width, flat % width
+    # Bounds from the runs' end points (a mask line may hold runs of billions of pixels): a run that
+    # wraps onto the next row covers every column.
+    first, last = fg_starts[keep], fg_ends[keep] - 1
+    row0, row1 = first // width, last // width
+    wraps = row1 > row0
+    col0 = int(np.where(wraps, 0, first % width).min())
+    col1 = int(np.where(wraps, width - 1, last % width).max())
     return [
-        float(ox + cols.min()),
-        float(oy + rows.min()),
-        float(cols.max() - cols.min() + 1),
-        float(rows.max() - rows.min() + 1),
+        float(ox + col0),
+        float(oy + row0.min()),
+        float(col1 - col0 + 1),
+        float(row1.max() - row0.min() + 1),
     ]
 
 
@@ -73,8 +84,8 @@ def parse_boxes(text: str, source: str = "<text>") -> np.ndarray:
     :class:`AnnotationError` naming ``source`` and the 1-based line number.
     """
     rows: list[list[float]] = []
-    for lineno, raw in enumerate(text.splitlines(), start=1):
-        line = raw.strip(_STRIP)
+    for lineno, raw in enumerate(_LINES.split(text), start=1):
+        line = _EDGES.sub("", raw)
         if not line:
             continue
         if line[0] in "mM":

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import re
+import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -60,6 +61,34 @@ _KIND_ALIASES = {
 }
 
 _DIGITS = re.compile(r"(\d+)")
+_TRAILING_NUMBER = re.compile(r"(\d+)\D*$")
+
+
+class DatasetWarning(UserWarning):
+    """A dataset that loads but looks damaged (e.g. frame files missing from a numbered run)."""
+
+
+def missing_frame_numbers(frames: list[Path], limit: int = 1000) -> list[int]:
+    """Numbers absent from a run of numbered frame files (``0001, 0002, 0004`` -> ``[3]``), at most
+    ``limit`` of them.
+
+    Empty when the names are not a strictly increasing numbered run (nothing to judge by).
+    """
+    numbers = []
+    for p in frames:
+        m = _TRAILING_NUMBER.search(p.stem)
+        if m is None:
+            return []
+        numbers.append(int(m.group(1)))
+    steps = np.diff(np.asarray(numbers, dtype=np.int64))
+    if steps.size == 0 or np.any(steps <= 0):
+        return []
+    missing: list[int] = []
+    for a, b in zip(numbers[:-1], numbers[1:], strict=True):
+        missing.extend(range(a + 1, min(b, a + 1 + limit - len(missing))))
+        if len(missing) >= limit:
+            break
+    return missing
 
 
 def natural_key(value: Path | str) -> tuple:
@@ -131,6 +160,17 @@ def _build_sequence(
     meta = dict(metadata or {})
     meta["groundtruth_file"] = str(gt_path)
     meta["frames_dropped"] = len(frames) - boxes.shape[0]
+    gaps = missing_frame_numbers(frames[: boxes.shape[0]])
+    if gaps:
+        # The rows are paired with the files in order, so every row after a gap is off by a frame.
+        meta["missing_frame_numbers"] = gaps
+        shown = ", ".join(map(str, gaps[:5])) + (" and more" if len(gaps) > 5 else "")
+        warnings.warn(
+            f"sequence {name}: frame files numbered {shown} are missing from {frames[0].parent}; "
+            f"the ground truth of {gt_path.name} after the gap is paired with later frames",
+            DatasetWarning,
+            stacklevel=2,
+        )
     gt = boxes.astype(np.float64, copy=True)
     if one_based:
         gt[:, :2] -= 1.0

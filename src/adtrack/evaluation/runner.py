@@ -10,8 +10,11 @@ process writes ``<results>/<dataset>/<tracker>/<seq>.txt`` (1-based, comma separ
 from __future__ import annotations
 
 import contextlib
+import glob
 import os
+import sys
 import tempfile
+import threading
 import time
 import traceback
 from collections.abc import Iterator
@@ -23,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from ..datasets.sequence import Sequence
-from ..errors import AdtrackError
+from ..errors import AdtrackError, BadFrameError
 from ..registry import make_config
 
 _THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
@@ -34,6 +37,9 @@ class Job:
     tracker: str
     sequence: Sequence
     overrides: dict[str, Any] = field(default_factory=dict)
+    # An undecodable frame after the first is skipped: the tracker does not see it, its row repeats
+    # the previous box (so rows stay aligned with the ground truth) and its time is 0.
+    skip_bad_frames: bool = False
 
 
 @dataclass
@@ -43,6 +49,7 @@ class JobResult:
     boxes: np.ndarray | None = None  # 0-based
     times: np.ndarray | None = None  # seconds per frame
     error: str | None = None
+    skipped_frames: list[str] = field(default_factory=list)  # why each skipped frame was skipped
 
 
 @dataclass
@@ -52,6 +59,7 @@ class RunSummary:
     completed: list[tuple[str, str]] = field(default_factory=list)
     skipped: list[tuple[str, str]] = field(default_factory=list)
     failed: list[tuple[str, str, str]] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)  # e.g. undecodable frames that were skipped
 
     @property
     def ok(self) -> bool:
@@ -88,11 +96,23 @@ def single_threaded() -> Iterator[None]:
 def _worker_init() -> None:
     for name in _THREAD_ENV:
         os.environ[name] = "1"
+    # A pool worker holds both ends of its task queue, so if the parent is killed (SIGKILL, OOM) it would
+    # wait for work forever; this daemon thread ends it when its parent is gone.
+    threading.Thread(target=_exit_with_parent, args=(os.getppid(),), daemon=True).start()
+
+
+def _exit_with_parent(parent: int, interval: float = 0.5) -> None:
+    while True:
+        time.sleep(interval)
+        if os.getppid() != parent:
+            os._exit(1)
 
 
 def run_job(job: Job) -> JobResult:
     """Run one tracker over one sequence; never raises (a failure comes back as ``error``)."""
     seq = job.sequence
+    frame_no: int | None = None  # 1-based frame being processed, for the error message
+    skipped: list[str] = []
     try:
         import adtrack
 
@@ -106,36 +126,65 @@ def run_job(job: Job) -> JobResult:
             boxes = np.empty((n, 4), dtype=np.float64)
             times = np.empty(n, dtype=np.float64)
             init_box = np.asarray(seq.init_box, dtype=np.float64)
+            frame_no = 1
             frame = seq.frame(0)  # decoding stays outside the timed region
             t0 = time.perf_counter()
             tracker.init(frame, init_box)
             times[0] = time.perf_counter() - t0
             boxes[0] = init_box
             for i in range(1, n):
-                frame = seq.frame(i)
+                frame_no = i + 1
+                try:
+                    frame = seq.frame(i)
+                except BadFrameError as exc:
+                    if not job.skip_bad_frames:
+                        raise
+                    skipped.append(f"frame {frame_no}: {exc}")
+                    boxes[i], times[i] = boxes[i - 1], 0.0
+                    continue
                 t0 = time.perf_counter()
                 box = tracker.update(frame)
                 times[i] = time.perf_counter() - t0
                 boxes[i] = box
-        return JobResult(job.tracker, seq.name, boxes, times)
+        return JobResult(job.tracker, seq.name, boxes, times, skipped_frames=skipped)
     except Exception as exc:
         message = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         if not isinstance(exc, AdtrackError):
             where = traceback.extract_tb(exc.__traceback__)[-1]
             message = f"{type(exc).__name__}: {message} ({Path(where.filename).name}:{where.lineno})"
-        return JobResult(job.tracker, seq.name, error=message)
+        if frame_no is not None:
+            message = f"frame {frame_no}: {message}"
+        return JobResult(job.tracker, seq.name, error=message, skipped_frames=skipped)
 
 
 class _InlineExecutor(Executor):
-    """Runs submitted calls immediately in this process (``workers=1`` without a scheduler)."""
+    """Runs submitted calls immediately in this process (``workers=1`` without a scheduler).
+
+    KeyboardInterrupt and SystemExit are not captured in the future: Ctrl-C stops the run at once.
+    """
 
     def submit(self, fn: Any, /, *args: Any, **kwargs: Any) -> Future:
         future: Future = Future()
         try:
             future.set_result(fn(*args, **kwargs))
-        except BaseException as exc:
+        except Exception as exc:
             future.set_exception(exc)
         return future
+
+
+def _completed(executor: Executor, jobs: list[Job]) -> Iterator[tuple[Job, Future]]:
+    """(job, finished future) pairs as jobs finish.
+
+    In-process jobs are run one at a time, each handed back before the next starts, so its result is
+    written at once: a run killed mid-way keeps every sequence it finished.
+    """
+    if isinstance(executor, _InlineExecutor):
+        for job in jobs:
+            yield job, executor.submit(run_job, job)
+        return
+    futures = {executor.submit(run_job, job): job for job in jobs}
+    for future in as_completed(futures):
+        yield futures[future], future
 
 
 def _atomic_write(path: Path, text: str) -> None:
@@ -155,13 +204,27 @@ def _fmt(v: float) -> str:
 
 
 def write_result(path: Path, boxes_zero_based: np.ndarray, times: np.ndarray | None = None) -> None:
-    """Write 0-based boxes as a 1-based comma-separated file (and ``<seq>_time.txt``), atomically."""
+    """Write 0-based boxes as a 1-based comma-separated file (and ``<seq>_time.txt``), atomically.
+
+    The timing file is written first: the result file marks the sequence finished (resume skips it),
+    so a run killed between the two writes must not leave a result without its timings.
+    """
     path.parent.mkdir(parents=True, exist_ok=True)
     one_based = np.asarray(boxes_zero_based, dtype=np.float64) + [1.0, 1.0, 0.0, 0.0]
-    _atomic_write(path, "".join(",".join(_fmt(v) for v in row) + "\n" for row in one_based))
     if times is not None:
         time_path = path.with_name(path.stem + "_time.txt")
         _atomic_write(time_path, "".join(f"{t:.9f}\n" for t in np.asarray(times, dtype=np.float64)))
+    _atomic_write(path, "".join(",".join(_fmt(v) for v in row) + "\n" for row in one_based))
+
+
+def _remove_stale_temporaries(path: Path) -> None:
+    """Delete the temporary files a killed run left while writing ``path`` or its timing file."""
+    if not path.parent.is_dir():
+        return
+    for name in (path.name, path.stem + "_time.txt"):
+        for tmp in path.parent.glob(f".{glob.escape(name)}.*.tmp"):
+            with contextlib.suppress(OSError):
+                tmp.unlink()
 
 
 def result_path(results_dir: Path, dataset: str, tracker: str, sequence: str) -> Path:
@@ -222,12 +285,15 @@ def run_benchmark(
     progress: bool = True,
     overrides: dict[str, dict] | None = None,
     resume: bool = True,
+    skip_bad_frames: bool = False,
 ) -> RunSummary:
     """Run every tracker on every sequence, writing ``<results_dir>/<dataset>/<tracker>/<seq>.txt``.
 
     ``scheduler`` is a Dask scheduler address (or a ``distributed.Client``); otherwise ``workers``
     processes are used (1 = in this process). Finished sequences are skipped when ``resume``.
     A tracker that raises on a sequence is recorded in ``RunSummary.failed`` and the run goes on.
+    With ``skip_bad_frames`` an undecodable frame (after the first) is skipped with a warning
+    (``RunSummary.warnings``) instead of failing its sequence; see :class:`Job`.
     """
     from tqdm.auto import tqdm
 
@@ -248,23 +314,27 @@ def run_benchmark(
     jobs: list[Job] = []
     for name in trackers:
         for seq in sequences:
-            if resume and is_finished(result_path(results_dir, dataset, name, seq.name), len(seq)):
+            path = result_path(results_dir, dataset, name, seq.name)
+            if resume and is_finished(path, len(seq)):
                 summary.skipped.append((name, seq.name))
             else:
-                jobs.append(Job(name, seq, dict(overrides.get(name, {}))))
+                _remove_stale_temporaries(path)
+                jobs.append(Job(name, seq, dict(overrides.get(name, {})), skip_bad_frames))
     if not jobs:
         return summary
 
     with _executor(workers, scheduler) as executor, tqdm(
         total=len(jobs), disable=not progress, unit="seq", desc=f"{dataset}"
     ) as bar:
-        futures = {executor.submit(run_job, job): job for job in jobs}
-        for future in as_completed(futures):
-            job = futures[future]
+        for job, future in _completed(executor, jobs):
             try:
                 result = future.result()
             except Exception as exc:  # the worker itself died (e.g. a crashed process)
                 result = JobResult(job.tracker, job.sequence.name, error=f"worker failed: {exc}")
+            for note in result.skipped_frames:
+                warning = f"{result.tracker} on {result.sequence}: {note}; skipped"
+                summary.warnings.append(warning)
+                bar.write(f"adtrack: warning: {warning}", file=sys.stderr)
             if result.error is None:
                 assert result.boxes is not None
                 write_result(result_path(results_dir, dataset, result.tracker, result.sequence),
