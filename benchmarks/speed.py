@@ -22,6 +22,7 @@ if "numba" not in sys.modules:  # numba reads NUMBA_NUM_THREADS once, at import
 
 import argparse  # noqa: E402
 import contextlib  # noqa: E402
+import dataclasses  # noqa: E402
 import resource  # noqa: E402
 import subprocess  # noqa: E402
 import tempfile  # noqa: E402
@@ -38,6 +39,10 @@ from adtrack.paths import shared_dir  # noqa: E402
 
 TRACKERS = (("adtrack_day", "adtrack", {"mode": "day"}), ("adtrack_night", "adtrack", {"mode": "night"}),
             ("bacf", "bacf", {}), ("opencv_csrt", "opencv_csrt", {}), ("opencv_kcf", "opencv_kcf", {}))
+# --plain: the same trackers on their plain (fast=False) reference paths, for before/after in one run
+PLAIN = (("adtrack_day_plain", "adtrack", {"mode": "day", "fast": False}),
+         ("adtrack_night_plain", "adtrack", {"mode": "night", "fast": False}),
+         ("bacf_plain", "bacf", {"fast": False}))
 
 # stage -> names in adtrack.trackers.adtrack's namespace (functions) or tracker attributes (objects)
 STAGES = {
@@ -116,7 +121,12 @@ def run(name: str, overrides: dict, frames: list[np.ndarray], box: np.ndarray,
     return n / elapsed
 
 
-def speed_table(max_frames: int, repeat: int, names: list[str] | None) -> None:
+def _has_fast_switch(name: str) -> bool:
+    return "fast" in {f.name for f in dataclasses.fields(adtrack.make_config(name))}
+
+
+def speed_table(max_frames: int, repeat: int, names: list[str] | None, plain: bool = False) -> None:
+    trackers = TRACKERS + tuple(t for t in PLAIN if _has_fast_switch(t[1])) if plain else TRACKERS
     seqs = shared_sequences()
     if names:
         seqs = [s for s in seqs if s.name in names]
@@ -124,18 +134,20 @@ def speed_table(max_frames: int, repeat: int, names: list[str] | None) -> None:
         raise SystemExit("no shared sequences found: set ADTRACK_SHARED")
     # warm up numba kernels and the CN table outside the timed runs
     warm = [seqs[0].frame(i) for i in range(3)]
-    for _, tname, ov in TRACKERS[:3]:
-        run(tname, ov, warm, seqs[0].init_box)
+    for _, tname, ov in trackers:
+        if not tname.startswith("opencv"):
+            run(tname, ov, warm, seqs[0].init_box)
     fps: dict[str, list[float]] = defaultdict(list)
     clocks = {"adtrack_day": StageClock(), "adtrack_night": StageClock()}
     staged_frames = {"adtrack_day": 0, "adtrack_night": 0}
-    print(f"{'sequence':14s} {'frames':>6s} " + " ".join(f"{label:>13s}" for label, _, _ in TRACKERS)
+    width = max(13, *(len(label) for label, _, _ in trackers))
+    print(f"{'sequence':14s} {'frames':>6s} " + " ".join(f"{label:>{width}s}" for label, _, _ in trackers)
           + f" {'AD-day/CSRT':>11s} {'AD-night/CSRT':>13s} {'BACF/CSRT':>9s}")
     for seq in seqs:
         n = min(len(seq), max_frames)
         frames = [seq.frame(i) for i in range(n)]
         row = {}
-        for label, tname, ov in TRACKERS:
+        for label, tname, ov in trackers:
             row[label] = max(run(tname, ov, frames, seq.init_box) for _ in range(repeat))
             fps[label].append(row[label])
         for label in clocks:
@@ -143,12 +155,12 @@ def speed_table(max_frames: int, repeat: int, names: list[str] | None) -> None:
             run(tname, ov, frames, seq.init_box, clocks[label])
             staged_frames[label] += n - 1
         csrt = row["opencv_csrt"]
-        print(f"{seq.name:14s} {n:6d} " + " ".join(f"{row[label]:13.1f}" for label, _, _ in TRACKERS)
+        print(f"{seq.name:14s} {n:6d} " + " ".join(f"{row[label]:{width}.1f}" for label, _, _ in trackers)
               + f" {row['adtrack_day'] / csrt:11.2f} {row['adtrack_night'] / csrt:13.2f}"
               f" {row['bacf'] / csrt:9.2f}")
     mean = {label: float(np.mean(v)) for label, v in fps.items()}
     csrt = mean["opencv_csrt"]
-    print(f"{'mean':14s} {'':6s} " + " ".join(f"{mean[label]:13.1f}" for label, _, _ in TRACKERS)
+    print(f"{'mean':14s} {'':6s} " + " ".join(f"{mean[label]:{width}.1f}" for label, _, _ in trackers)
           + f" {mean['adtrack_day'] / csrt:11.2f} {mean['adtrack_night'] / csrt:13.2f}"
           f" {mean['bacf'] / csrt:9.2f}")
     print("\nADTrack time per stage, ms per frame (updates only, wrapped calls)")
@@ -205,6 +217,8 @@ def main() -> None:
     parser.add_argument("--max-frames", type=int, default=150)
     parser.add_argument("--repeat", type=int, default=1, help="runs per tracker; the best counts")
     parser.add_argument("--sequences", default="", help="comma-separated names (default: all shared)")
+    parser.add_argument("--plain", action="store_true",
+                        help="also run the trackers' plain (fast=False) paths: before/after in one run")
     parser.add_argument("--memory", action="store_true")
     parser.add_argument("--first-call", action="store_true")
     args = parser.parse_args()
@@ -214,7 +228,8 @@ def main() -> None:
         elif args.first_call:
             first_call()
         else:
-            speed_table(args.max_frames, args.repeat, [s for s in args.sequences.split(",") if s] or None)
+            speed_table(args.max_frames, args.repeat, [s for s in args.sequences.split(",") if s] or None,
+                        args.plain)
 
 
 if __name__ == "__main__":

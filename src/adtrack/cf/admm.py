@@ -121,25 +121,30 @@ def train_bacf(
     support_hw: tuple[int, int],
     settings: ADMMSettings = ADMMSettings(),
     half: bool = True,
+    fast: bool = True,
 ) -> np.ndarray:
     """Train a BACF filter from zero (g = h = l = 0) and return ``g_f`` (what the tracker detects with).
 
-    Half spectra take a fused path (numba G/L steps, H step transforming only the support rows);
-    it computes the same steps as :func:`g_step`, :func:`h_step`, :func:`l_step` up to rounding.
+    With ``fast``, half spectra take a fused path (numba G/L steps, H step as partial DFTs over the
+    filter support, :class:`SupportTransform`); it computes the same steps as :func:`g_step`,
+    :func:`h_step`, :func:`l_step` up to rounding. ``fast=False`` runs those plain numpy steps.
     """
     T = float(size_hw[0] * size_hw[1])
     s_xx = sum_xx(model_xf)
     mu = settings.mu
-    if half and model_xf.ndim == 3:
+    if fast and half and model_xf.ndim == 3:
         xf = np.ascontiguousarray(model_xf)
-        g_f = np.empty_like(xf)
+        g_f = np.zeros_like(xf)  # returned as is with 0 iterations
         q = np.empty_like(xf)
         h_f = np.zeros_like(xf)
         l_f = np.zeros_like(xf)
-        crop = SupportCrop(size_hw, support_hw)
-        for _ in range(settings.iterations):
-            _g_and_q(xf, np.ascontiguousarray(yf, dtype=xf.dtype), h_f, l_f, s_xx, mu, T, g_f, q)
-            h_f = crop(q, T / (mu * T + settings.lam)).astype(xf.dtype, copy=False)
+        crop = support_transform(size_hw, support_hw, xf.dtype)
+        yf = np.ascontiguousarray(yf, dtype=xf.dtype)
+        for it in range(settings.iterations):
+            _g_and_q(xf, yf, h_f, l_f, s_xx, mu, T, g_f, q)
+            if it == settings.iterations - 1:
+                break  # only g is returned: the last H and L steps would not change it
+            crop(q, T / (mu * T + settings.lam), out=h_f)
             _l_update(l_f, g_f, h_f, mu)
             mu = next_mu(mu, settings.beta, settings.mu_max)
         return g_f
@@ -177,6 +182,67 @@ class SupportCrop:
         return sfft.fft(full, axis=0, workers=1, overwrite_x=True)
 
 
+class SupportTransform:
+    """:class:`SupportCrop` by partial DFTs: ``rfft2(zero_pad(crop(irfft2(q) * factor)))``.
+
+    Only the ``sr x sc`` support survives the crop, so the inverse DFT is evaluated at the support
+    rows and columns only and the forward DFT of the support alone, as four small matrix products on
+    (H, W//2+1, C) spectra without transposes: ``a = Ay q`` (sr rows), ``h = Re(Ax a)`` per row
+    (sr, sc, C), ``b = Fx h`` (sr, W//2+1, C), ``out = Fy b``. Same result up to float rounding.
+    """
+
+    def __init__(self, size_hw: tuple[int, int], support_hw: tuple[int, int],
+                 dtype: np.dtype | type = np.complex64) -> None:
+        H, W = int(size_hw[0]), int(size_hw[1])
+        rs, cs = support_slices((H, W), support_hw)
+        rows = np.arange(H)[rs].astype(np.float64)
+        cols = np.arange(W)[cs].astype(np.float64)
+        ky = np.arange(H, dtype=np.float64)
+        kx = np.arange(W // 2 + 1, dtype=np.float64)
+        # irfft along W: DC (and the Nyquist column for even W) once, the other columns twice
+        wk = np.full(kx.size, 2.0)
+        wk[0] = 1.0
+        if W % 2 == 0:
+            wk[-1] = 1.0
+        cdt = np.dtype(dtype)
+        self.size_hw = (H, W)
+        self.rows, self.cols = rs, cs
+        self.inv_y = np.ascontiguousarray(np.exp(2j * np.pi * np.outer(rows, ky) / H) / H, dtype=cdt)
+        self.inv_x = np.ascontiguousarray(wk[None, :] * np.exp(2j * np.pi * np.outer(cols, kx) / W) / W,
+                                          dtype=cdt)  # (sc, Wh)
+        self.fwd_x = np.ascontiguousarray(np.exp(-2j * np.pi * np.outer(kx, cols) / W), dtype=cdt)  # (Wh, sc)
+        self.fwd_y = np.ascontiguousarray(np.exp(-2j * np.pi * np.outer(ky, rows) / H), dtype=cdt)  # (H, sr)
+        self.dtype = cdt
+
+    def __call__(self, q: np.ndarray, factor: float, out: np.ndarray | None = None) -> np.ndarray:
+        H, Wh, C = q.shape
+        sr = self.inv_y.shape[0]
+        a = (self.inv_y @ q.reshape(H, Wh * C)).reshape(sr, Wh, C)
+        h = np.matmul(self.inv_x, a)  # (sr, sc, C); its real part is the spatial filter on the support
+        h.imag = 0.0
+        h *= factor
+        b = np.matmul(self.fwd_x, h)  # (sr, Wh, C)
+        if out is None:
+            out = np.empty((H, Wh, C), dtype=self.dtype)
+        np.matmul(self.fwd_y, b.reshape(sr, Wh * C), out=out.reshape(H, Wh * C))
+        return out
+
+
+_TRANSFORMS: dict[tuple, SupportTransform] = {}
+
+
+def support_transform(size_hw: tuple[int, int], support_hw: tuple[int, int],
+                      dtype: np.dtype | type = np.complex64) -> SupportTransform:
+    """A cached :class:`SupportTransform` (the matrices depend only on the sizes)."""
+    key = (int(size_hw[0]), int(size_hw[1]), int(support_hw[0]), int(support_hw[1]), np.dtype(dtype).str)
+    tr = _TRANSFORMS.get(key)
+    if tr is None:
+        if len(_TRANSFORMS) > 64:
+            _TRANSFORMS.clear()
+        tr = _TRANSFORMS[key] = SupportTransform(size_hw, support_hw, dtype)
+    return tr
+
+
 @numba.njit(cache=True)
 def _g_and_q(xf, yf, h_f, l_f, s_xx, mu, T, g_out, q_out):  # pragma: no cover - numba
     """:func:`g_step` per frequency, also writing the H-step input ``q = mu g + l``."""
@@ -209,3 +275,79 @@ def _l_update(l_f, g_f, h_f, mu):  # pragma: no cover - numba
     h = h_f.reshape(-1)
     for k in range(a.size):
         a[k] += mu * (g[k] - h[k])
+
+
+@numba.njit(cache=True, nogil=True)
+def _g_and_q_c64(xf, yf, h_f, l_f, s_xx, mu, T, c_other, h_other, zero_hl, g_out, q_out):  # pragma: no cover
+    # complex64 / float32 G step fused with q = mu*g + l + c_other*h_other; zero_hl: h = l = 0 (first
+    # iteration from zero), whose sums S_lx, S_hx vanish and are skipped (same values otherwise)
+    n_rows, n_cols, n_ch = xf.shape
+    one = np.float32(1.0)
+    inv_tmu = one / (T * mu)
+    inv_mu = one / mu
+    tmu = T * mu
+    zero = np.complex64(0.0)
+    for i in range(n_rows):
+        for j in range(n_cols):
+            s_lx = zero
+            s_hx = zero
+            if not zero_hl:
+                for c in range(n_ch):
+                    xc = xf[i, j, c].conjugate()
+                    s_lx += xc * l_f[i, j, c]
+                    s_hx += xc * h_f[i, j, c]
+            sxx = s_xx[i, j]
+            y = yf[i, j]
+            coef = (sxx * y * inv_tmu - s_lx * inv_mu + s_hx) / (sxx + tmu)
+            yt = y * inv_tmu
+            if zero_hl:
+                for c in range(n_ch):
+                    x = xf[i, j, c]
+                    g = yt * x - x * coef
+                    g_out[i, j, c] = g
+                    q = mu * g
+                    if c_other != 0:
+                        q += c_other * h_other[i, j, c]
+                    q_out[i, j, c] = q
+            else:
+                for c in range(n_ch):
+                    x = xf[i, j, c]
+                    lv = l_f[i, j, c]
+                    g = yt * x - inv_mu * lv + h_f[i, j, c] - x * coef
+                    g_out[i, j, c] = g
+                    q = mu * g + lv
+                    if c_other != 0:
+                        q += c_other * h_other[i, j, c]
+                    q_out[i, j, c] = q
+
+
+def g_and_q_step(
+    xf: np.ndarray, yf: np.ndarray, h_f: np.ndarray, l_f: np.ndarray, s_xx: np.ndarray, mu: float, T: float,
+    c_other: float, h_other: np.ndarray | None, g_out: np.ndarray, q_out: np.ndarray, zero_hl: bool = False,
+) -> None:
+    """complex64 G step into ``g_out`` and the H-step input ``q = mu g + l + c_other h_other`` into ``q_out``.
+
+    ``zero_hl`` declares ``h_f = l_f = 0`` (the first iteration from zero) and skips their sums.
+    """
+    f32 = np.float32
+    other = h_other if h_other is not None and c_other != 0.0 else h_f
+    _g_and_q_c64(xf, yf, h_f, l_f, s_xx, f32(mu), f32(T), f32(c_other if h_other is not None else 0.0),
+                 other, bool(zero_hl), g_out, q_out)
+
+
+@numba.njit(cache=True, nogil=True)
+def _l_update_c64(l_f, g_f, h_f, mu, zero_l):  # pragma: no cover - numba
+    a = l_f.reshape(-1)
+    g = g_f.reshape(-1)
+    h = h_f.reshape(-1)
+    if zero_l:
+        for k in range(a.size):
+            a[k] = mu * (g[k] - h[k])
+    else:
+        for k in range(a.size):
+            a[k] += mu * (g[k] - h[k])
+
+
+def l_update(l_f: np.ndarray, g_f: np.ndarray, h_f: np.ndarray, mu: float, zero_l: bool = False) -> None:
+    """In place ``l += mu (g - h)`` on complex64 spectra; ``zero_l`` declares l = 0 (only written then)."""
+    _l_update_c64(l_f, g_f, h_f, np.float32(mu), bool(zero_l))

@@ -18,10 +18,8 @@ Both return the unconstrained filters g and g_m (not h), as the code does.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import Literal
 
-import numba
 import numpy as np
 
 from . import admm
@@ -91,67 +89,6 @@ class SupportDFT:
         return np.ascontiguousarray(out.transpose(0, 2, 1))
 
 
-@numba.njit(cache=True, nogil=True)
-def _g_and_q_kernel(xf, yf, h_f, l_f, s_xx, mu, T, c_other, h_other, g_out, q_out):  # pragma: no cover
-    # admm.g_step fused with the H step's input q = mu*g + l + c_other*h_other, one pass per frequency
-    n_rows, n_cols, n_ch = xf.shape
-    one = np.float32(1.0)
-    inv_tmu = one / (T * mu)
-    inv_mu = one / mu
-    tmu = T * mu
-    zero = np.complex64(0.0)
-    for i in range(n_rows):
-        for j in range(n_cols):
-            s_lx = zero
-            s_hx = zero
-            for c in range(n_ch):
-                xc = xf[i, j, c].conjugate()
-                s_lx += xc * l_f[i, j, c]
-                s_hx += xc * h_f[i, j, c]
-            sxx = s_xx[i, j]
-            y = yf[i, j]
-            coef = (sxx * y * inv_tmu - s_lx * inv_mu + s_hx) / (sxx + tmu)
-            yt = y * inv_tmu
-            for c in range(n_ch):
-                x = xf[i, j, c]
-                lv = l_f[i, j, c]
-                g = yt * x - inv_mu * lv + h_f[i, j, c] - x * coef
-                g_out[i, j, c] = g
-                q = mu * g + lv
-                if c_other != 0:
-                    q += c_other * h_other[i, j, c]
-                q_out[i, j, c] = q
-
-
-@numba.njit(cache=True, nogil=True)
-def _l_kernel(l_f, g_f, h_f, mu):  # pragma: no cover - compiled
-    flat_l = l_f.reshape(-1)
-    flat_g = g_f.reshape(-1)
-    flat_h = h_f.reshape(-1)
-    for k in range(flat_l.size):
-        flat_l[k] += mu * (flat_g[k] - flat_h[k])
-
-
-def fused_g_step(
-    xf: np.ndarray, yf: np.ndarray, h_f: np.ndarray, l_f: np.ndarray, s_xx: np.ndarray, mu: float, T: float,
-    eta: float = 0.0, h_other_f: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """(g, q): :func:`adtrack.cf.admm.g_step` and the H step input ``mu g + l + (eta/T) h_other``."""
-    g = np.empty_like(xf)
-    q = np.empty_like(xf)
-    c_other = eta / T if h_other_f is not None else 0.0
-    other = h_other_f if h_other_f is not None else h_f
-    f32 = np.float32
-    _g_and_q_kernel(xf, yf.astype(xf.dtype, copy=False), h_f, l_f, s_xx.astype(f32, copy=False),
-                    f32(mu), f32(T), f32(c_other), other, g, q)
-    return g, q
-
-
-@lru_cache(maxsize=16)
-def _support_dft(size_hw: tuple[int, int], support_hw: tuple[int, int]) -> SupportDFT:
-    return SupportDFT(size_hw, support_hw)
-
-
 class _Filter:
     """g, h, l and the penalty of one filter during training."""
 
@@ -177,18 +114,22 @@ def train_dual(
     settings: DualADMMSettings,
     half: bool = True,
     fast_path: bool = True,
+    workspace: dict | None = None,
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """Train both filters from zero; return (g_f, g_f_m).
 
     ``model_xf_m`` None trains the context filter alone (the target filter would not influence
     anything: eta = 0 and no weighted response); ``g_f_m`` is then None. ``fast_path`` (complex64
-    half spectra only) runs the same steps as fused numba kernels and partial DFTs; False runs the
-    shared :mod:`adtrack.cf.admm` functions one by one.
+    half spectra only) runs the same steps as fused numba kernels and partial DFTs
+    (:func:`_train_dual_fast`); False runs the shared :mod:`adtrack.cf.admm` functions one by one.
+    ``workspace``: a dict owned by the caller (one per tracker) in which the fast path keeps its
+    scratch spectra between calls, so that they are allocated once per sequence.
     """
     T = float(size_hw[0] * size_hw[1])
     s = settings
-    fast = half and model_xf.dtype == np.complex64 and fast_path
-    fast_h = _support_dft(tuple(size_hw), tuple(support_hw)) if fast else None
+    if half and fast_path and model_xf.dtype == np.complex64 and model_xf.ndim == 3 and (
+            model_xf_m is None or model_xf_m.dtype == np.complex64):
+        return _train_dual_fast(model_xf, model_xf_m, yf, size_hw, support_hw, s, workspace)
     ctx = _Filter(model_xf, s.mu, s.lam)
     tgt = _Filter(model_xf_m, s.mu_target, s.lam_target) if model_xf_m is not None else None
     eta = s.eta
@@ -197,14 +138,9 @@ def train_dual(
 
     def step(f: _Filter, other: _Filter | None, l_mu: float | None = None) -> None:
         h_other = other.h if other is not None else None
-        if fast_h is not None:
-            f.g, q = fused_g_step(f.xf, yf, f.h, f.l, f.s_xx, f.mu, T, eta, h_other)
-            f.h = fast_h.from_q(q, f.mu, T, f.lam, eta)
-            _l_kernel(f.l, f.g, f.h, np.float32(f.mu if l_mu is None else l_mu))
-        else:
-            f.g = g_step(f.xf, yf, f.h, f.l, f.mu, T, f.s_xx)
-            f.h = admm.h_step(f.g, f.l, f.mu, T, f.lam, size_hw, support_hw, half, eta, h_other)
-            f.l = l_step(f.l, f.g, f.h, f.mu if l_mu is None else l_mu)
+        f.g = g_step(f.xf, yf, f.h, f.l, f.mu, T, f.s_xx)
+        f.h = admm.h_step(f.g, f.l, f.mu, T, f.lam, size_hw, support_hw, half, eta, h_other)
+        f.l = l_step(f.l, f.g, f.h, f.mu if l_mu is None else l_mu)
         f.mu = next_mu(f.mu, s.beta, s.mu_max)
 
     def target_step() -> None:
@@ -226,4 +162,89 @@ def train_dual(
                 target_step()
     else:
         raise ValueError(f"unknown ADMM schedule {s.schedule!r}; expected 'reference' or 'paper'")
+    return ctx.g, (tgt.g if tgt is not None else None)
+
+
+class _FastFilter:
+    """One filter's spectra and penalty in :func:`_train_dual_fast`; every buffer is written in place.
+
+    ``h``, ``l`` and ``q`` are scratch (from ``workspace`` when given): while ``fresh`` (h = l = 0)
+    no kernel reads them, the first H step overwrites h and the first L step sets l = mu (g - h).
+    ``g`` is returned to the caller, so it is always a new array.
+    """
+
+    __slots__ = ("xf", "s_xx", "g", "q", "h", "l", "mu", "lam", "fresh")
+
+    def __init__(self, xf: np.ndarray, mu: float, lam: float, workspace: dict | None, role: str) -> None:
+        xf = np.ascontiguousarray(xf)
+        self.xf = xf
+        self.s_xx = sum_xx(xf).astype(np.float32, copy=False)
+        self.g = np.zeros_like(xf)  # zeros: a filter with no iterations returns g = 0, as the plain path
+        key = (role, xf.shape, xf.dtype.str)
+        bufs = workspace.get(key) if workspace is not None else None
+        if bufs is None:
+            bufs = tuple(np.empty_like(xf) for _ in range(3))
+            if workspace is not None:
+                workspace[key] = bufs
+        self.q, self.h, self.l = bufs
+        self.mu = mu
+        self.lam = lam
+        self.fresh = True  # h = l = 0 until its first step
+
+
+def _train_dual_fast(
+    model_xf: np.ndarray,
+    model_xf_m: np.ndarray | None,
+    yf: np.ndarray,
+    size_hw: tuple[int, int],
+    support_hw: tuple[int, int],
+    s: DualADMMSettings,
+    workspace: dict | None = None,
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """The fast path of :func:`train_dual`: the same steps in the same order, with fewer passes.
+
+    Fused complex64 G + H-input kernel (:func:`adtrack.cf.admm.g_and_q_step`; its sums over h and l
+    are skipped while they are still zero), the H step as partial DFTs without transposes
+    (:class:`adtrack.cf.admm.SupportTransform`), and no H or L step whose result no later step
+    reads (the filters' last multiplier updates, the context filter's last H step): only g is
+    returned, so those cannot change it.
+    """
+    T = float(size_hw[0] * size_hw[1])
+    transform = admm.support_transform(size_hw, support_hw, np.complex64)
+    yf = np.ascontiguousarray(yf, dtype=np.complex64)
+    ctx = _FastFilter(model_xf, s.mu, s.lam, workspace, "context")
+    tgt = (_FastFilter(model_xf_m, s.mu_target, s.lam_target, workspace, "target")
+           if model_xf_m is not None else None)
+    eta = s.eta
+    if tgt is None and eta != 0.0:
+        raise ValueError("the context filter cannot be trained alone with a mutual constraint eta != 0")
+    # (filter, coupled filter, filter whose live mu the multiplier update uses; None = its own)
+    steps: list[tuple[_FastFilter, _FastFilter | None, _FastFilter | None]] = []
+    lm_from = None if s.fix_lm_penalty else ctx  # the reference updates l_m with the context mu
+    if s.schedule == "reference":
+        for i in range(s.iterations):
+            steps.append((ctx, tgt, None))
+            if i == 0 and tgt is not None:
+                steps.extend((tgt, ctx, lm_from) for _ in range(s.iterations_target))
+    elif s.schedule == "paper":
+        for e in range(max(s.iterations, s.iterations_target if tgt is not None else 0)):
+            if e < s.iterations:
+                steps.append((ctx, tgt, None))
+            if tgt is not None and e < s.iterations_target:
+                steps.append((tgt, ctx, lm_from))
+    else:
+        raise ValueError(f"unknown ADMM schedule {s.schedule!r}; expected 'reference' or 'paper'")
+    for k, (f, other, l_from) in enumerate(steps):
+        later = steps[k + 1 :]
+        need_l = any(g is f for g, _, _ in later)
+        need_h = need_l or any(o is f for _, o, _ in later)
+        coupled = other is not None and not other.fresh  # a zero h_other adds nothing to q
+        admm.g_and_q_step(f.xf, yf, f.h, f.l, f.s_xx, f.mu, T, eta / T if coupled else 0.0,
+                          other.h if coupled else None, f.g, f.q, f.fresh)
+        if need_h:
+            transform(f.q, T / (f.mu * T + eta + f.lam), out=f.h)
+        if need_l:
+            admm.l_update(f.l, f.g, f.h, f.mu if l_from is None else l_from.mu, f.fresh)
+        f.fresh = False
+        f.mu = next_mu(f.mu, s.beta, s.mu_max)
     return ctx.g, (tgt.g if tgt is not None else None)

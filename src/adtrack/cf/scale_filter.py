@@ -26,8 +26,9 @@ import numpy as np
 import scipy.fft as sfft
 
 from ..errors import ConfigError
+from ..features.fhog import fhog_stack
 from .labels import scale_label_1d
-from .sampling import crop, mex_resize
+from .sampling import _resize_area_many, area_scales, crop, mex_resize
 from .windows import hann
 
 FeatureFn = Callable[[np.ndarray], np.ndarray]
@@ -48,6 +49,7 @@ class ScaleFilterConfig:
     cell_size: int = 4
     hog_channels: int = 31
     update_sample: str = "reextract"  # or "shift" (the reference's shift_sample_scale)
+    fast: bool = True  # batched resize + fHOG of all scales; False = one patch at a time
 
     def __post_init__(self) -> None:
         if self.num_scales < 1:
@@ -113,7 +115,10 @@ class ScaleFilter:
             math.log(np.min(np.asarray(image_hw, dtype=np.float64) / self.base_target_sz)) / math.log(step)
         )
         self.preprocess = preprocess
+        self._batched = c.fast and features is None and c.hog_channels == 31
         self.features = features or _default_features(c.cell_size, c.hog_channels)
+        mh, mw = (int(v) for v in self.scale_model_sz)
+        self._stack = np.empty((n, mh, mw, 3), dtype=np.uint8) if self._batched else None
         self.sf_num: np.ndarray | None = None
         self.sf_den: np.ndarray | None = None
         self._last_sample: np.ndarray | None = None
@@ -121,8 +126,43 @@ class ScaleFilter:
 
     # -- samples -------------------------------------------------------------------------------
     def _describe(self, patch: np.ndarray) -> np.ndarray:
-        resized = mex_resize(patch, self.scale_model_sz)
+        resized = mex_resize(patch, self.scale_model_sz, self.config.fast)
         return np.asarray(self.features(resized), dtype=np.float32).reshape(-1)
+
+    def _batched_sample(self, base: np.ndarray, factors: np.ndarray) -> np.ndarray:
+        """All scale columns at once: every crop resized into one uint8 stack, one fHOG call.
+
+        The generic area decimations (most shrinking scales) run in one compiled call
+        (:func:`~adtrack.cf.sampling.resize_area_uint8`'s kernel); the other scales use mex_resize.
+        """
+        stack = self._stack
+        assert stack is not None
+        if stack.shape[3] != base.shape[2]:
+            stack = np.empty(stack.shape[:3] + (base.shape[2],), np.uint8)
+        mh, mw = stack.shape[1], stack.shape[2]
+        n = len(factors)
+        cy, cx = base.shape[0] // 2, base.shape[1] // 2
+        sizes = np.floor(self.base_target_sz[None, :] * factors[:, None]).astype(np.int64)
+        sizes[sizes < 1] = 2  # get_pixels
+        tops = cy - sizes[:, 0] // 2
+        lefts = cx - sizes[:, 1] // 2
+        inside = (tops >= 0) & (lefts >= 0) & (tops + sizes[:, 0] <= base.shape[0]) & \
+            (lefts + sizes[:, 1] <= base.shape[1])
+        scales = np.empty((n, 2))
+        todo = np.zeros(n, dtype=np.bool_)
+        for s in range(n):
+            h, w = int(sizes[s, 0]), int(sizes[s, 1])
+            if inside[s] and not (h == mh and w == mw) and mw <= h:  # mexResize 'auto' picks INTER_AREA
+                sy, sx, generic = area_scales((h, w), (mh, mw))
+                scales[s] = sy, sx
+                todo[s] = generic
+            if not todo[s]:
+                resized = mex_resize(crop(base, (cy, cx), sizes[s]), (mh, mw), True)
+                stack[s] = resized.reshape(stack.shape[1:])
+        if todo.any():
+            _resize_area_many(base, tops, lefts, sizes, scales, todo, stack)
+        feat = fhog_stack(stack, self.config.cell_size)
+        return np.ascontiguousarray(feat.reshape(n, -1).T) * self.window[None, :]
 
     def sample(self, image: np.ndarray, pos: tuple[float, float], current_scale: float) -> np.ndarray:
         """``crop_scale_sample``: the (D, num_scales) windowed sample at ``pos`` and ``current_scale``."""
@@ -133,6 +173,8 @@ class ScaleFilter:
             return self._zero_sample()
         if self.preprocess is not None:
             base = self.preprocess(np.ascontiguousarray(base))
+        if self._batched and base.dtype == np.uint8 and base.ndim == 3:
+            return self._batched_sample(base, factors)
         centre = (base.shape[0] // 2, base.shape[1] // 2)  # floor(size/2), 1-based centre
         cols = []
         for s, f in enumerate(factors):

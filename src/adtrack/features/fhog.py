@@ -33,6 +33,7 @@ __all__ = [
     "fhog",
     "fhog_num_channels",
     "fhog_planar",
+    "fhog_stack",
     "sse_rcp",
     "sse_rsqrt",
 ]
@@ -414,10 +415,61 @@ def _fhog_kernel(planar, acost, bin_size, n_orients, clip, approx):
 def _to_planar(arr):
     h, w, d = arr.shape
     out = np.empty((d, h, w), dtype=np.float32)
-    for y in range(h):
-        for x in range(w):
-            for c in range(d):
-                out[c, y, x] = np.float32(arr[y, x, c])
+    for c in range(d):  # contiguous writes (a pure conversion: the order does not change values)
+        for y in range(h):
+            row = out[c, y]
+            for x in range(w):
+                row[x] = np.float32(arr[y, x, c])
+    return out
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _fhog_stack_kernel(stack, acost, bin_size, n_orients, clip, approx, out):  # pragma: no cover - numba
+    """:func:`_fhog_kernel` of every (H, W, D) image of ``stack`` into ``out[n]`` (one planar buffer)."""
+    n, h, w, d = stack.shape
+    planar = np.empty((d, h, w), dtype=np.float32)
+    for i in range(n):
+        img = stack[i]
+        for c in range(d):
+            for y in range(h):
+                for x in range(w):
+                    planar[c, y, x] = np.float32(img[y, x, c])
+        out[i] = _fhog_kernel(planar, acost, bin_size, n_orients, clip, approx)
+
+
+def fhog_stack(
+    stack: np.ndarray,
+    cell_size: int = 4,
+    n_orients: int = 9,
+    clip: float = 0.2,
+    *,
+    approx_rsqrt: bool | None = None,
+    out: np.ndarray | None = None,
+) -> np.ndarray:
+    """:func:`fhog` of each image of an (N, H, W, D) uint8 or float32 stack in one compiled call.
+
+    Returns (or fills ``out``) ``(N, H // cell_size, W // cell_size, 3 * n_orients + 4)`` float32,
+    identical to calling :func:`fhog` on every ``stack[i]``. Values must be finite (not checked).
+    """
+    arr = np.asarray(stack)
+    if arr.ndim != 4 or arr.shape[3] < 1 or arr.shape[1] < 2 or arr.shape[2] < 2:
+        raise BadFrameError(f"fhog_stack needs an (N, H, W, C) stack of images >= 2x2, got {arr.shape}")
+    if arr.dtype not in (np.uint8, np.float32):
+        raise BadFrameError(f"fhog_stack input has unsupported dtype {arr.dtype}; expected uint8 or float32")
+    if int(cell_size) != cell_size or cell_size < 1:
+        raise BadFrameError(f"fhog cell_size must be a positive integer, got {cell_size!r}")
+    cell = int(cell_size)
+    shape = (arr.shape[0], arr.shape[1] // cell, arr.shape[2] // cell, fhog_num_channels(int(n_orients)))
+    if out is None:
+        out = np.empty(shape, dtype=np.float32)
+    elif out.shape != shape or out.dtype != np.float32:
+        raise BadFrameError(f"fhog_stack out has shape {out.shape} {out.dtype}, expected {shape} float32")
+    if shape[1] == 0 or shape[2] == 0 or shape[0] == 0:
+        out[...] = 0.0
+        return out
+    approx = SSE_APPROX_AVAILABLE if approx_rsqrt is None else bool(approx_rsqrt)
+    _fhog_stack_kernel(np.ascontiguousarray(arr), _ACOS_TABLE, cell, int(n_orients), np.float32(clip), approx,
+                       out)
     return out
 
 

@@ -104,6 +104,8 @@ class ADTrackConfig:
     scale_model_factor: float = 1.0
     scale_lambda: float = 1e-4
     scale_reextract_update: bool = False  # departure: fresh update sample instead of shifted columns
+    # implementation: fused / batched kernels; False = the plain numpy reference of the same maths
+    fast: bool = True
 
     def __post_init__(self) -> None:
         if self.mode not in ("auto", "day", "night"):
@@ -181,12 +183,13 @@ class ADTrack(Tracker):
             fix_lm_penalty=c.fix_lm_penalty,
         )
         self._velocity = np.zeros(2)
+        self._admm_workspace: dict = {}  # the fast ADMM's scratch spectra, allocated once per sequence
 
         scale_cfg = ScaleFilterConfig(
             num_scales=c.num_scales, scale_step=c.scale_step, scale_sigma_factor=p.scale_sigma_factor,
             learning_rate=p.scale_learning_rate, scale_lambda=c.scale_lambda,
             scale_model_max_area=c.scale_model_max_area, scale_model_factor=c.scale_model_factor,
-            cell_size=4, update_sample="reextract" if c.scale_reextract_update else "shift",
+            cell_size=4, update_sample="reextract" if c.scale_reextract_update else "shift", fast=c.fast,
         )
         self._scale = ScaleFilter(
             scale_cfg, tuple(target_sz), tuple(self._base_target_sz), tuple(self._sz), frame.shape[:2],
@@ -204,7 +207,7 @@ class ADTrack(Tracker):
         """Features' half spectra (context and masked) of the search patch around ``center``."""
         c = self.config
         crop_sz = matlab_round(self._sz * self._csf)
-        patch = extract_patch(frame, tuple(center), crop_sz, self._sz.astype(int))
+        patch = extract_patch(frame, tuple(center), crop_sz, self._sz.astype(int), fast=c.fast)
         if self._use_target or self._enhance:
             patch, delta = sse(patch, enhance=self._enhance)
         x = self._features(patch)
@@ -221,7 +224,8 @@ class ADTrack(Tracker):
     def _train(self) -> None:
         self._g_f, self._g_f_m = train_dual(
             self._model_xf, self._model_xf_m if self._use_target else None, self._yf,
-            self._use_sz, self._support, self._admm, half=True,
+            self._use_sz, self._support, self._admm, half=True, fast_path=self.config.fast,
+            workspace=self._admm_workspace,
         )
 
     def _response(self, xtf: np.ndarray, xtf_m: np.ndarray | None) -> np.ndarray:

@@ -19,6 +19,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 import scipy.fft as sfft
 
@@ -32,6 +33,7 @@ from ..cf.sampling import extract_patch
 from ..cf.windows import hann2d
 from ..errors import ConfigError
 from ..features import fhog
+from ..features.fhog import fhog_num_channels, fhog_stack
 from .base import Tracker
 
 
@@ -56,6 +58,7 @@ class BACFConfig:
     admm_mu: float = 1.0
     admm_beta: float = 10.0
     admm_mu_max: float = 1e4
+    fast: bool = True  # fused/batched kernels; False = plain per-patch numpy reference of the same maths
 
     def __post_init__(self) -> None:
         if self.cell_size < 1:
@@ -137,8 +140,18 @@ class BACF(Tracker):
 
         self._features: Callable[[np.ndarray], np.ndarray] = features
         self.admm = admm.ADMMSettings(c.admm_iterations, c.admm_lambda, c.admm_mu, c.admm_beta, c.admm_mu_max)
+        if c.fast:  # buffers reused every frame
+            side = tuple(int(v) for v in self.sz)
+            depth = 1 if self._gray else frame.shape[2]
+            self._patches = np.empty((n,) + side + (depth,), dtype=np.uint8)
+            self._feat = np.empty((n, side[0] // cell, side[1] // cell, fhog_num_channels(orients)),
+                                  dtype=np.float32)
         self.model_xf = self._train_sample(frame[:, :, :1] if self._gray else frame)
-        self.g_f = admm.train_bacf(self.model_xf, self.yf, self.use_sz, self.small_filter_sz, self.admm)
+        self._train()
+
+    def _train(self) -> None:
+        self.g_f = admm.train_bacf(self.model_xf, self.yf, self.use_sz, self.small_filter_sz, self.admm,
+                                   fast=self.config.fast)
 
     # -- per frame -------------------------------------------------------------------------------
     def _windowed_features(self, patch: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
@@ -152,9 +165,26 @@ class BACF(Tracker):
         return rfft2(self._windowed_features(patch)).astype(np.complex64, copy=False)
 
     def _train_sample(self, image: np.ndarray) -> np.ndarray:
+        if self.config.fast:
+            return rfft2(self._fast_features(image, (self.scale,))[0]).astype(np.complex64, copy=False)
         crop_sz = _mround(self.sz * self.scale).astype(int)
         patch = extract_patch(image, self.pos, crop_sz, self.sz.astype(int))
         return self._spectrum(patch)
+
+    def _fast_features(self, image: np.ndarray, scales: tuple[float, ...] | np.ndarray) -> np.ndarray:
+        """Windowed fHOG of the patches at ``scales`` (absolute), batched: (len(scales), H, W, C)."""
+        out_sz = self.sz.astype(int)
+        n = len(scales)
+        patches = self._patches[:n]
+        for s, scale in enumerate(scales):
+            crop_sz = _mround(self.sz * scale).astype(int)
+            patches[s] = extract_patch(image, self.pos, crop_sz, out_sz, fast=True)
+        c = self.config
+        feat = fhog_stack(patches, self.cell, c.hog_orients, c.hog_clip, out=self._feat[:n])
+        h, w = self.use_sz
+        feat = feat[:, :h, :w]
+        feat *= self.window
+        return feat
 
     def _update(self, frame: np.ndarray) -> tuple[float, float, float, float]:
         c = self.config
@@ -162,12 +192,17 @@ class BACF(Tracker):
         out_sz = self.sz.astype(int)
         n = len(self.scale_factors)
         h, w = self.use_sz
-        stack = np.empty((n, h, w, self.g_f.shape[2]), dtype=np.float32)
-        for s, factor in enumerate(self.scale_factors):
-            crop_sz = _mround(self.sz * self.scale * factor).astype(int)
-            self._windowed_features(extract_patch(image, self.pos, crop_sz, out_sz), out=stack[s])
-        xtf = sfft.rfft2(stack, axes=(1, 2), workers=1)  # (S, H, W//2+1, C)
-        responsef = np.einsum("ijk,sijk->ijs", np.conj(self.g_f), xtf)
+        if c.fast:
+            stack = self._fast_features(image, self.scale * self.scale_factors)
+            xtf = sfft.rfft2(stack, axes=(1, 2), workers=1)  # (S, H, W//2+1, C)
+            responsef = _response_f(self.g_f, xtf)
+        else:
+            stack = np.empty((n, h, w, self.g_f.shape[2]), dtype=np.float32)
+            for s, factor in enumerate(self.scale_factors):
+                crop_sz = _mround(self.sz * self.scale * factor).astype(int)
+                self._windowed_features(extract_patch(image, self.pos, crop_sz, out_sz), out=stack[s])
+            xtf = sfft.rfft2(stack, axes=(1, 2), workers=1)  # (S, H, W//2+1, C)
+            responsef = np.einsum("ijk,sijk->ijs", np.conj(self.g_f), xtf)
         response = irfft2(responsef, self.use_sz)
         peak = resp_newton(response, half_to_full(responsef, w), c.newton_iterations, self.ky, self.kx,
                            tol=c.newton_tol)
@@ -179,7 +214,7 @@ class BACF(Tracker):
         xf = self._train_sample(image)
         lr = c.learning_rate
         self.model_xf = (1.0 - lr) * self.model_xf + lr * xf
-        self.g_f = admm.train_bacf(self.model_xf, self.yf, self.use_sz, self.small_filter_sz, self.admm)
+        self._train()
         return self.current_box()
 
     # -- output ----------------------------------------------------------------------------------
@@ -188,6 +223,21 @@ class BACF(Tracker):
         ts = np.floor(self.base_target_sz * self.scale)
         tl = self.pos - np.floor(ts / 2)
         return (float(tl[1] - 1.0), float(tl[0] - 1.0), float(ts[1]), float(ts[0]))
+
+
+@numba.njit(cache=True)
+def _response_f(g_f, xtf):  # pragma: no cover - numba
+    """``einsum('ijk,sijk->ijs', conj(g_f), xtf)``: the detection spectrum of every scale (complex64)."""
+    n_s, h, w, n_c = xtf.shape
+    out = np.empty((h, w, n_s), dtype=np.complex64)
+    for i in range(h):
+        for j in range(w):
+            for s in range(n_s):
+                acc = np.complex64(0)
+                for k in range(n_c):
+                    acc += g_f[i, j, k].conjugate() * xtf[s, i, j, k]
+                out[i, j, s] = acc
+    return out
 
 
 registry.register("bacf", BACF, BACFConfig, "BACF (ICCV 2017), faithful port of BACF_optimized.m")

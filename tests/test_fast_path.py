@@ -1,0 +1,152 @@
+"""The optimised per-frame paths against the plain reference implementations of the same maths.
+
+Trackers (BACF, ADTrack in day and night mode): ``fast=True`` (default) and ``fast=False`` must give
+the same boxes to 1e-3 px on short real shared sequences. Kernels: the batched fHOG, the OpenCV
+area-resize port, the partial-DFT H step and the batched scale sample against their one-at-a-time /
+numpy / OpenCV counterparts.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+import adtrack
+from adtrack.cf.admm import ADMMSettings, SupportTransform, h_step, train_bacf
+from adtrack.cf.fourier import rfft2
+from adtrack.cf.sampling import mex_resize, resize_area_uint8
+from adtrack.cf.scale_filter import ScaleFilter, ScaleFilterConfig
+from adtrack.datasets.loaders import load_otb_sequence
+from adtrack.errors import BadFrameError
+from adtrack.features.fhog import fhog, fhog_stack
+
+TOL_PX = 1e-3
+
+
+def _boxes(name: str, frames: list[np.ndarray], init_box: np.ndarray, **overrides) -> np.ndarray:
+    tracker = adtrack.create(name, **overrides)
+    tracker.init(frames[0], init_box)
+    return np.array([tracker.update(f) for f in frames[1:]], dtype=np.float64)
+
+
+def _frames(shared_sequences: Path, dataset: str, name: str, n: int):
+    folder = shared_sequences / dataset / name
+    if not folder.is_dir():
+        pytest.skip(f"shared sequence {dataset}/{name} missing")
+    seq = load_otb_sequence(folder)
+    return [seq.frame(i) for i in range(min(n, len(seq)))], seq.init_box
+
+
+SEQUENCES = [("UAV123_10fps", "wakeboard7", 25), ("UAVDT", "S0601", 25)]
+
+
+@pytest.mark.parametrize(("dataset", "name", "n"), SEQUENCES)
+def test_bacf_fast_equals_plain(shared_sequences: Path, dataset: str, name: str, n: int) -> None:
+    frames, box = _frames(shared_sequences, dataset, name, n)
+    fast = _boxes("bacf", frames, box, fast=True)
+    plain = _boxes("bacf", frames, box, fast=False)
+    assert np.abs(fast - plain).max() <= TOL_PX
+    assert np.ptp(fast[:, :2], axis=0).max() > 1.0  # the target moved: the comparison is not vacuous
+
+
+@pytest.mark.parametrize("mode", ["day", "night"])
+@pytest.mark.parametrize(("dataset", "name", "n"), SEQUENCES)
+def test_adtrack_fast_equals_plain(shared_sequences: Path, dataset: str, name: str, n: int,
+                                   mode: str) -> None:
+    frames, box = _frames(shared_sequences, dataset, name, n)
+    fast = _boxes("adtrack", frames, box, mode=mode, fast=True)
+    plain = _boxes("adtrack", frames, box, mode=mode, fast=False)
+    assert np.abs(fast - plain).max() <= TOL_PX
+    assert np.ptp(fast[:, :2], axis=0).max() > 1.0
+
+
+def test_fhog_stack_equals_per_image() -> None:
+    rng = np.random.default_rng(3)
+    for shape, cell in [((4, 37, 29, 3), 4), ((3, 30, 30, 1), 3), ((2, 9, 13, 3), 4)]:
+        stack = rng.integers(0, 256, shape, dtype=np.uint8)
+        expected = np.stack([fhog(img, cell_size=cell) for img in stack])
+        np.testing.assert_array_equal(fhog_stack(stack, cell), expected)
+        np.testing.assert_array_equal(fhog_stack(stack.astype(np.float32), cell), expected)
+    with pytest.raises(BadFrameError):
+        fhog_stack(np.zeros((2, 8, 8), np.uint8))
+
+
+def test_area_resize_is_bit_identical_to_opencv() -> None:
+    rng = np.random.default_rng(4)
+    tested = 0
+    for _ in range(400):
+        sh, sw = (int(v) for v in rng.integers(2, 120, 2))
+        dh, dw = int(rng.integers(1, sh + 1)), int(rng.integers(1, sw + 1))
+        cn = int(rng.choice([1, 3]))
+        src = rng.integers(0, 256, (sh, sw, cn), dtype=np.uint8)
+        got = resize_area_uint8(src, (dh, dw))
+        if got is None:  # integer factors: OpenCV's other path
+            continue
+        ref = cv2.resize(src, (dw, dh), interpolation=cv2.INTER_AREA).reshape(dh, dw, cn)
+        np.testing.assert_array_equal(got, ref, err_msg=f"{sh}x{sw}x{cn} -> {dh}x{dw}")
+        tested += 1
+    assert tested > 300
+    # strided (cropped) input, and the zoom / integer cases that stay with OpenCV
+    frame = rng.integers(0, 256, (90, 120, 3), dtype=np.uint8)
+    view = frame[10:73, 5:70]
+    np.testing.assert_array_equal(mex_resize(view, (50, 41), fast=True), mex_resize(view, (50, 41)))
+    assert resize_area_uint8(frame, (45, 60)) is None and resize_area_uint8(frame, (100, 100)) is None
+
+
+@pytest.mark.parametrize(("size", "support"), [((34, 34), (12, 3)), ((15, 13), (4, 7)), ((10, 10), (12, 3))])
+def test_support_transform_equals_h_step(size: tuple[int, int], support: tuple[int, int]) -> None:
+    rng = np.random.default_rng(5)
+    q = rfft2(rng.standard_normal(size + (3,)))
+    T, mu, lam = float(size[0] * size[1]), 10.0, 0.01
+    expected = h_step(q / mu, np.zeros_like(q), mu, T, lam, size, support, half=True)
+    got = SupportTransform(size, support, np.complex128)(q, T / (mu * T + lam))
+    np.testing.assert_allclose(got, expected, atol=1e-12 * np.abs(expected).max())
+    got32 = SupportTransform(size, support)(q.astype(np.complex64), T / (mu * T + lam))
+    np.testing.assert_allclose(got32, expected, atol=1e-5 * np.abs(expected).max())
+
+
+def test_train_bacf_fast_equals_plain() -> None:
+    rng = np.random.default_rng(6)
+    x = rng.standard_normal((20, 22, 5)).astype(np.float32)
+    y = np.exp(-0.5 * ((np.arange(20)[:, None] - 10.0) ** 2 + (np.arange(22)[None, :] - 11.0) ** 2) / 4.0)
+    xf, yf = rfft2(x).astype(np.complex64), rfft2(y).astype(np.complex64)
+    fast = train_bacf(xf, yf, (20, 22), (6, 5), ADMMSettings(iterations=3), fast=True)
+    plain = train_bacf(xf, yf, (20, 22), (6, 5), ADMMSettings(iterations=3), fast=False)
+    np.testing.assert_allclose(fast, plain, atol=1e-4 * np.abs(plain).max())
+
+
+def test_batched_scale_sample_equals_per_scale() -> None:
+    rng = np.random.default_rng(7)
+    image = cv2.GaussianBlur(rng.integers(0, 256, (160, 200, 3), dtype=np.uint8), (5, 5), 0)
+    args = ((30.0, 22.0), (30.0, 22.0), (120.0, 120.0), image.shape[:2])
+    fast = ScaleFilter(ScaleFilterConfig(fast=True), *args)
+    plain = ScaleFilter(ScaleFilterConfig(fast=False), *args)
+    for pos, scale in [((80.0, 100.0), 1.0), ((20.0, 15.0), 1.3), ((150.0, 190.0), 0.8)]:
+        np.testing.assert_array_equal(fast.sample(image, pos, scale), plain.sample(image, pos, scale))
+
+
+@pytest.mark.parametrize("schedule", ["reference", "paper"])
+def test_dual_training_workspace_reuse_and_zero_iterations(schedule: str) -> None:
+    from adtrack.cf.dual_admm import DualADMMSettings, train_dual
+
+    rng = np.random.default_rng(8)
+
+    def spectrum(*shape: int) -> np.ndarray:
+        return (rng.standard_normal(shape) + 1j * rng.standard_normal(shape)).astype(np.complex64)
+
+    workspace: dict = {}
+    for iterations in (0, 1, 3):
+        settings = DualADMMSettings(iterations=iterations, iterations_target=max(iterations, 1), eta=180.0,
+                                    schedule=schedule)
+        for _ in range(2):  # the second call reuses the scratch spectra of the first
+            xf, xf_m, yf = spectrum(20, 11, 5), spectrum(20, 11, 5), spectrum(20, 11)
+            reused = train_dual(xf, xf_m, yf, (20, 20), (6, 4), settings, workspace=workspace)
+            fresh = train_dual(xf, xf_m, yf, (20, 20), (6, 4), settings)
+            plain = train_dual(xf, xf_m, yf, (20, 20), (6, 4), settings, fast_path=False)
+            for a, b, p in zip(reused, fresh, plain, strict=True):
+                np.testing.assert_array_equal(a, b)
+                np.testing.assert_allclose(a, p, atol=1e-4 * max(np.abs(p).max(), 1e-6))
+    assert len(workspace) == 2
