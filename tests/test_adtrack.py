@@ -130,15 +130,6 @@ def test_fused_fast_path_equals_shared_steps(schedule: str) -> None:
             np.testing.assert_allclose(a, b, rtol=1e-4, atol=2e-5 * np.abs(b).max())
 
 
-def test_fast_h_step_equals_shared_h_step() -> None:
-    xf, xf_m, _ = _spectra(2)
-    for support in (SUPPORT, (1, 1), (40, 40), (7, 40)):
-        fast = dual_admm.SupportDFT(SIZE, support)
-        got = fast(xf, xf_m, 10.0, 1600.0, 0.01, 180.0, xf * 0.5)
-        want = admm.h_step(xf, xf_m, 10.0, 1600.0, 0.01, SIZE, support, True, 180.0, xf * 0.5)
-        np.testing.assert_allclose(got, want, rtol=1e-4, atol=1e-5 * np.abs(want).max())
-
-
 def test_reference_schedule_and_lm_penalty_bug(monkeypatch: pytest.MonkeyPatch) -> None:
     calls = _record_schedule(monkeypatch, DualADMMSettings(eta=180.0))
     gs = [(c[1], c[2]) for c in calls if c[0] == "g"]

@@ -43,52 +43,6 @@ class DualADMMSettings:
     fix_lm_penalty: bool = False  # departure: update l_m with mu_m instead of the code's mu
 
 
-class SupportDFT:
-    """The H step of :func:`adtrack.cf.admm.h_step` on half spectra, by partial DFTs.
-
-    Only the filter support (a few cells of the 40x40 grid) survives the crop, so instead of a full
-    inverse and forward 2-D FFT of every channel this evaluates the inverse DFT at the support rows
-    and columns and the forward DFT of the support only, as small matrix products (same result to
-    rounding; several times fewer operations for the usual supports).
-    """
-
-    def __init__(self, size_hw: tuple[int, int], support_hw: tuple[int, int], dtype: type = np.complex64):
-        H, W = int(size_hw[0]), int(size_hw[1])
-        rs, cs = admm.support_slices((H, W), support_hw)
-        rows = np.arange(H)[rs]
-        cols = np.arange(W)[cs]
-        ky = np.arange(H)
-        kx = np.arange(W // 2 + 1)
-        # irfft weights: DC (and Nyquist for even W) once, the other half-spectrum columns twice
-        wk = np.full(kx.size, 2.0)
-        wk[0] = 1.0
-        if W % 2 == 0:
-            wk[-1] = 1.0
-        self.inv_y = (np.exp(2j * np.pi * np.outer(rows, ky) / H) / H).astype(dtype)  # (sr, H)
-        self.inv_x = (wk[:, None] * np.exp(2j * np.pi * np.outer(kx, cols) / W) / W).astype(dtype)  # (Wh, sc)
-        self.fwd_y = np.exp(-2j * np.pi * np.outer(ky, rows) / H).astype(dtype)  # (H, sr)
-        self.fwd_x = np.exp(-2j * np.pi * np.outer(cols, kx) / W).astype(dtype)  # (sc, Wh)
-        self.size_hw = (H, W)
-
-    def __call__(self, g_f: np.ndarray, l_f: np.ndarray, mu: float, T: float, lam: float,
-                 eta: float = 0.0, h_other_f: np.ndarray | None = None) -> np.ndarray:
-        q = mu * g_f + l_f
-        if h_other_f is not None and eta != 0.0:
-            q += (eta / T) * h_other_f
-        return self.from_q(q, mu, T, lam, eta)
-
-    def from_q(self, q: np.ndarray, mu: float, T: float, lam: float, eta: float = 0.0) -> np.ndarray:
-        """The H step given its input spectrum ``q = mu g + l + (eta/T) h_other``."""
-        H, Wh, C = q.shape
-        sr = self.inv_y.shape[0]
-        a = (self.inv_y @ q.reshape(H, Wh * C)).reshape(sr, Wh, C).transpose(0, 2, 1)  # (sr, C, Wh)
-        h = (a @ self.inv_x).real  # (sr, C, sc): the spatial filter on its support
-        h *= T / (mu * T + eta + lam)
-        b = h.astype(q.dtype) @ self.fwd_x  # (sr, C, Wh)
-        out = (self.fwd_y @ b.reshape(sr, C * Wh)).reshape(H, C, Wh)
-        return np.ascontiguousarray(out.transpose(0, 2, 1))
-
-
 class _Filter:
     """g, h, l and the penalty of one filter during training."""
 
