@@ -160,18 +160,12 @@ def _at(curve: np.ndarray, thresholds: np.ndarray, t: float) -> float:
     return float(curve[int(np.argmin(np.abs(thresholds - t)))])
 
 
-@dataclass
-class SequenceScore:
-    """The curves and scores of one tracker on one sequence."""
+class _CurveScores:
+    """DP, AUC and normalised DP read off the precision, success and normalised-precision curves."""
 
-    sequence: str
     precision: np.ndarray
     success: np.ndarray
     norm_precision: np.ndarray
-    n_frames: int
-    seconds: float | None = None
-    fps_override: float | None = None
-    attributes: dict[str, bool] = field(default_factory=dict)
 
     @property
     def dp(self) -> float:
@@ -187,6 +181,20 @@ class SequenceScore:
     def norm_dp(self) -> float:
         """Normalised precision at 0.2."""
         return _at(self.norm_precision, NORM_PRECISION_THRESHOLDS, NORM_DP_THRESHOLD)
+
+
+@dataclass
+class SequenceScore(_CurveScores):
+    """The curves and scores of one tracker on one sequence."""
+
+    sequence: str
+    precision: np.ndarray
+    success: np.ndarray
+    norm_precision: np.ndarray
+    n_frames: int
+    seconds: float | None = None
+    fps_override: float | None = None
+    attributes: dict[str, bool] = field(default_factory=dict)
 
     @property
     def fps(self) -> float | None:
@@ -214,7 +222,7 @@ def evaluate_sequence(pred: np.ndarray, gt: np.ndarray, name: str = "", seconds:
 
 
 @dataclass
-class AggregateScore:
+class AggregateScore(_CurveScores):
     """Curves averaged over sequences (each sequence weighs the same)."""
 
     precision: np.ndarray
@@ -223,18 +231,6 @@ class AggregateScore:
     n_sequences: int
     n_frames: int
     fps: float | None
-
-    @property
-    def dp(self) -> float:
-        return _at(self.precision, PRECISION_THRESHOLDS, DP_THRESHOLD)
-
-    @property
-    def auc(self) -> float:
-        return float(np.mean(self.success))
-
-    @property
-    def norm_dp(self) -> float:
-        return _at(self.norm_precision, NORM_PRECISION_THRESHOLDS, NORM_DP_THRESHOLD)
 
 
 def aggregate(scores: Iterable[SequenceScore]) -> AggregateScore:
