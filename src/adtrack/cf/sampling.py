@@ -129,95 +129,150 @@ def _area_table(ssize, dsize, cn, scale):  # pragma: no cover - numba
 
 
 @numba.njit(cache=True)
-def _area_slots(di, si, alpha, dsize):  # pragma: no cover - numba
-    """The area table as (slot, destination) arrays: slot m holds the m-th source of each output.
+def _resize_area_flat(flat, off, rs, sh, sw, cn, dst, scale_x, scale_y):  # pragma: no cover - numba
+    """OpenCV ``ResizeArea_Invoker`` for uint8: the same float32 sums in the same order, cvRound, saturate.
 
-    Short runs are padded with weight 0 on their first source: ``t + 0 * v`` is exactly ``t`` for
-    the non-negative sums here, so the padded sums equal OpenCV's, term for term in its order.
+    The (sh, sw, cn) source is ``flat[off + y * rs + x * cn + c]`` (a C-contiguous 1-D buffer, so
+    that the gathers need no stride arithmetic). OpenCV redoes the horizontal pass of a source row
+    for every output row it feeds; here each source row is reduced once, two rows at a time, when
+    the vertical table first needs them (it visits source rows in non-decreasing order). ``0 + t``
+    is exactly ``t`` for these non-negative terms, so every sum has OpenCV's terms in OpenCV's order.
     """
-    count = np.zeros(dsize, dtype=np.int64)
+    dh, dwp = dst.shape[0], dst.shape[1]
+    dw = dwp * cn
+    xdi, xsi, xal = _area_table(sw, dwp, 1, scale_x)  # pixel indices; OpenCV's are times cn
+    xstart = _area_starts(xdi, dwp)
+    xsi = xsi * cn
+    ydi, ysi, yal = _area_table(sh, dh, 1, scale_y)
+    hrows = np.empty((2, dw), dtype=np.float32)  # source rows first, first + 1
+    acc = np.empty(dw, dtype=np.float32)
+    orow = np.empty(dw, dtype=np.uint8)
+    first = -2
+    prev_dy = ydi[0]
+    for j in range(ydi.size):
+        sy = ysi[j]
+        if sy != first and sy != first + 1:
+            first = sy
+            _area_hpass(flat, off + sy * rs, min(sy + 1, sh - 1) * rs + off, cn, dwp, xstart, xsi, xal, hrows)
+        hrow = hrows[sy - first]
+        beta = yal[j]
+        dy = ydi[j]
+        if j == 0 or dy != prev_dy:
+            if j > 0:
+                _emit_area_row(dst[prev_dy], acc, orow, cn)
+            for x in range(dw):
+                acc[x] = beta * hrow[x]
+            prev_dy = dy
+        else:
+            for x in range(dw):
+                acc[x] = acc[x] + beta * hrow[x]
+    _emit_area_row(dst[prev_dy], acc, orow, cn)
+
+
+@numba.njit(cache=True)
+def _area_hpass(flat, base0, base1, cn, dwp, xstart, xsi, xal, hrows):  # pragma: no cover - numba
+    """Horizontal area sums of the source rows at ``base0`` and ``base1`` into ``hrows[0]``, ``hrows[1]``.
+
+    Two rows share each index / weight load; each sum stays in a register, terms in OpenCV's order.
+    """
+    h0 = hrows[0]
+    h1 = hrows[1]
+    if cn == 3:
+        for d in range(dwp):
+            k0 = xstart[d]
+            p = base0 + xsi[k0]
+            q = base1 + xsi[k0]
+            a = xal[k0]
+            s0 = np.float32(flat[p]) * a
+            s1 = np.float32(flat[p + 1]) * a
+            s2 = np.float32(flat[p + 2]) * a
+            u0 = np.float32(flat[q]) * a
+            u1 = np.float32(flat[q + 1]) * a
+            u2 = np.float32(flat[q + 2]) * a
+            for k in range(k0 + 1, xstart[d + 1]):
+                p = base0 + xsi[k]
+                q = base1 + xsi[k]
+                a = xal[k]
+                s0 = s0 + np.float32(flat[p]) * a
+                s1 = s1 + np.float32(flat[p + 1]) * a
+                s2 = s2 + np.float32(flat[p + 2]) * a
+                u0 = u0 + np.float32(flat[q]) * a
+                u1 = u1 + np.float32(flat[q + 1]) * a
+                u2 = u2 + np.float32(flat[q + 2]) * a
+            h0[3 * d] = s0
+            h0[3 * d + 1] = s1
+            h0[3 * d + 2] = s2
+            h1[3 * d] = u0
+            h1[3 * d + 1] = u1
+            h1[3 * d + 2] = u2
+    else:
+        for d in range(dwp):
+            k0 = xstart[d]
+            for c in range(cn):
+                s = np.float32(flat[base0 + xsi[k0] + c]) * xal[k0]
+                u = np.float32(flat[base1 + xsi[k0] + c]) * xal[k0]
+                for k in range(k0 + 1, xstart[d + 1]):
+                    s = s + np.float32(flat[base0 + xsi[k] + c]) * xal[k]
+                    u = u + np.float32(flat[base1 + xsi[k] + c]) * xal[k]
+                h0[d * cn + c] = s
+                h1[d * cn + c] = u
+
+
+@numba.njit(cache=True)
+def _area_starts(di, dsize):  # pragma: no cover - numba
+    """Start of each destination's run in the (destination-sorted) area table, plus the end."""
+    start = np.zeros(dsize + 1, dtype=np.int64)
     for k in range(di.size):
-        count[di[k]] += 1
-    runs = max(count.max(), 1)
-    src = np.empty((runs, dsize), dtype=np.int64)
-    wgt = np.zeros((runs, dsize), dtype=np.float32)
-    fill = np.zeros(dsize, dtype=np.int64)
-    for k in range(di.size):
-        d = di[k]
-        if fill[d] == 0:
-            src[:, d] = si[k]
-        src[fill[d], d] = si[k]
-        wgt[fill[d], d] = alpha[k]
-        fill[d] += 1
-    return src, wgt
+        start[di[k] + 1] += 1
+    for d in range(dsize):
+        start[d + 1] += start[d]
+    return start
 
 
 @numba.njit(cache=True)
 def _resize_area_kernel(src, dst, scale_x, scale_y):  # pragma: no cover - numba
-    """OpenCV ``ResizeArea_Invoker`` for uint8: the same float32 sums in the same order, cvRound, saturate.
-
-    ``src`` (H, W, C) may be a strided view. OpenCV redoes the horizontal pass of a source row for
-    every output row it feeds and accumulates it entry by entry; here each source row is reduced
-    once, slot by slot across all outputs (independent sums, same terms in the same order).
-    """
+    """:func:`_resize_area_flat` of a (H, W, C) uint8 array (copied first if not C-contiguous)."""
     sh, sw, cn = src.shape
-    dh, dwp = dst.shape[0], dst.shape[1]
-    dw = dwp * cn
-    xdi, xsi, xal = _area_table(sw, dwp, 1, scale_x)  # pixel indices; OpenCV's are times cn
-    xsrc, xwgt = _area_slots(xdi, xsi, xal, dwp)
-    ydi, ysi, yal = _area_table(sh, dh, 1, scale_y)
-    hrows = np.zeros((sh, dwp, cn), dtype=np.float32)
-    for sy in range(sh):
-        row = src[sy]
-        buf = hrows[sy]
-        for m in range(xsrc.shape[0]):
-            ps = xsrc[m]
-            ws = xwgt[m]
-            if cn == 3:
-                for d in range(dwp):
-                    p = ps[d]
-                    a = ws[d]
-                    buf[d, 0] = buf[d, 0] + np.float32(row[p, 0]) * a
-                    buf[d, 1] = buf[d, 1] + np.float32(row[p, 1]) * a
-                    buf[d, 2] = buf[d, 2] + np.float32(row[p, 2]) * a
-            else:
-                for d in range(dwp):
-                    for c in range(cn):
-                        buf[d, c] = buf[d, c] + np.float32(row[ps[d], c]) * ws[d]
-    flat = hrows.reshape(sh, dw)
-    acc = np.zeros(dw, dtype=np.float32)
-    prev_dy = ydi[0]
-    for j in range(ydi.size):
-        beta = yal[j]
-        dy = ydi[j]
-        buf = flat[ysi[j]]
-        if dy != prev_dy:
-            _emit_area_row(dst[prev_dy], acc, cn)
-            for x in range(dw):
-                acc[x] = beta * buf[x]
-            prev_dy = dy
-        else:
-            for x in range(dw):
-                acc[x] = acc[x] + beta * buf[x]
-    _emit_area_row(dst[prev_dy], acc, cn)
+    flat = np.ascontiguousarray(src).reshape(-1)
+    _resize_area_flat(flat, 0, sw * cn, sh, sw, cn, dst, scale_x, scale_y)
+
+
+_ROUND_MAGIC = np.float32(2.0**23)
 
 
 @numba.njit(cache=True)
-def _emit_area_row(out, acc, cn):  # pragma: no cover - numba
-    for x in range(out.shape[0]):
-        for c in range(cn):
-            v = np.rint(acc[x * cn + c])  # cvRound: half to even
-            out[x, c] = np.uint8(min(max(v, 0.0), 255.0))
+def _emit_area_row(out, acc, orow, cn):  # pragma: no cover - numba
+    """cvRound (half to even) and saturate one row of sums into ``out`` (W, C); ``orow`` is scratch.
+
+    Clamping before rounding gives the same integers (rounding is monotone and 0, 255 are fixed
+    points), and for 0 <= v <= 255 ``(v + 2**23) - 2**23`` is float32 round-half-to-even; the flat
+    scratch row lets that loop vectorise.
+    """
+    magic = _ROUND_MAGIC
+    for x in range(acc.shape[0]):
+        v = min(max(acc[x], np.float32(0.0)), np.float32(255.0))
+        orow[x] = np.uint8(np.int32((v + magic) - magic))
+    if cn == 3:
+        for x in range(out.shape[0]):
+            out[x, 0] = orow[3 * x]
+            out[x, 1] = orow[3 * x + 1]
+            out[x, 2] = orow[3 * x + 2]
+    else:
+        for x in range(out.shape[0]):
+            for c in range(cn):
+                out[x, c] = orow[x * cn + c]
 
 
 @numba.njit(cache=True)
 def _resize_area_many(base, tops, lefts, sizes, scales, todo, out):  # pragma: no cover - numba
     """:func:`_resize_area_kernel` of the crops ``base[top:top+h, left:left+w]`` marked in ``todo``."""
+    bh, bw, cn = base.shape
+    flat = np.ascontiguousarray(base).reshape(-1)  # one copy at most, shared by all crops
+    rs = bw * cn
     for i in range(out.shape[0]):
         if todo[i]:
-            t, l = tops[i], lefts[i]
-            src = base[t : t + sizes[i, 0], l : l + sizes[i, 1]]
-            _resize_area_kernel(src, out[i], scales[i, 1], scales[i, 0])
+            off = tops[i] * rs + lefts[i] * cn
+            _resize_area_flat(flat, off, rs, sizes[i, 0], sizes[i, 1], cn, out[i], scales[i, 1], scales[i, 0])
 
 
 _DBL_EPS = 2.220446049250313e-16
@@ -249,5 +304,14 @@ def resize_area_uint8(
         return None
     if out is None:
         out = np.empty((dh, dw, src.shape[2]), dtype=np.uint8)
-    _resize_area_kernel(src, out, sx, sy)
+    sh, sw, cn = src.shape
+    if src.strides[2] == 1 and src.strides[1] == cn and src.strides[0] >= sw * cn:
+        # a crop of a C-contiguous frame: its rows, as one flat stride-1 view of the frame's memory
+        rs = src.strides[0]
+        flat = np.lib.stride_tricks.as_strided(src, shape=((sh - 1) * rs + sw * cn,), strides=(1,),
+                                               writeable=False)
+    else:
+        rs = sw * cn
+        flat = np.ascontiguousarray(src).reshape(-1)
+    _resize_area_flat(flat, 0, rs, sh, sw, cn, out, sx, sy)
     return out
