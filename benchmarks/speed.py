@@ -37,6 +37,7 @@ from collections.abc import Callable, Iterator  # noqa: E402
 import numpy as np  # noqa: E402
 
 import adtrack  # noqa: E402
+from adtrack.cf import fourier  # noqa: E402
 from adtrack.datasets.loaders import load_image_folder, shared_sequences  # noqa: E402
 from adtrack.evaluation.runner import single_threaded  # noqa: E402
 from adtrack.paths import shared_dir  # noqa: E402
@@ -152,13 +153,22 @@ def run_interleaved(trackers: tuple, frames: list[np.ndarray], box: np.ndarray) 
     return {label: len(frames) / seconds[label] for label in seconds}
 
 
+def _ratios(fps: dict[str, float]) -> str:
+    """The AD-day, AD-night and BACF columns over CSRT ('-' for a tracker not run)."""
+    csrt = fps["opencv_csrt"]
+    cells = [(label, w) for label, w in (("adtrack_day", 11), ("adtrack_night", 13), ("bacf", 9))]
+    return "".join(f" {fps[label] / csrt:{w}.2f}" if label in fps else f" {'-':>{w}s}" for label, w in cells)
+
+
 def _has_fast_switch(name: str) -> bool:
     return "fast" in {f.name for f in dataclasses.fields(adtrack.make_config(name))}
 
 
 def speed_table(max_frames: int, repeat: int, names: list[str] | None, plain: bool = False,
-                interleave: bool = False) -> None:
+                interleave: bool = False, only: list[str] | None = None) -> None:
     trackers = TRACKERS + tuple(t for t in PLAIN if _has_fast_switch(t[1])) if plain else TRACKERS
+    if only:  # CSRT stays: every ratio is to it
+        trackers = tuple(t for t in trackers if t[0] in only or t[0] == "opencv_csrt")
     seqs = shared_sequences()
     if names:
         seqs = [s for s in seqs if s.name in names]
@@ -189,23 +199,23 @@ def speed_table(max_frames: int, repeat: int, names: list[str] | None, plain: bo
         for label, v in row.items():
             fps[label].append(v)
         for label in clocks:
+            if label not in row:
+                continue
             _, tname, ov = next(t for t in TRACKERS if t[0] == label)
             run(tname, ov, frames, seq.init_box, clocks[label])
             staged_frames[label] += n - 1
-        csrt = row["opencv_csrt"]
         print(f"{seq.name:14s} {n:6d} " + " ".join(f"{row[label]:{width}.1f}" for label, _, _ in trackers)
-              + f" {row['adtrack_day'] / csrt:11.2f} {row['adtrack_night'] / csrt:13.2f}"
-              f" {row['bacf'] / csrt:9.2f}")
+              + _ratios(row))
     mean = {label: float(np.mean(v)) for label, v in fps.items()}
-    csrt = mean["opencv_csrt"]
     print(f"{'mean':14s} {'':6s} " + " ".join(f"{mean[label]:{width}.1f}" for label, _, _ in trackers)
-          + f" {mean['adtrack_day'] / csrt:11.2f} {mean['adtrack_night'] / csrt:13.2f}"
-          f" {mean['bacf'] / csrt:9.2f}")
+          + _ratios(mean))
     own = time.thread_time() - thread0
     others = (time.process_time() - process0) - own
     print(f"CPU time of other threads: {others:.2f} s ({100 * others / max(own, 1e-9):.1f}% of this one's)")
     print("\nADTrack time per stage, ms per frame (updates only, wrapped calls)")
     for label, clock in clocks.items():
+        if not staged_frames[label]:
+            continue
         parts = ", ".join(f"{stage} {1e3 * clock.seconds.get(stage, 0.0) / staged_frames[label]:.2f}"
                           for stage in STAGES)
         total = 1e3 * sum(clock.seconds.values()) / staged_frames[label]
@@ -264,12 +274,18 @@ def main() -> None:
                         help="time FPS by this thread's CPU time (default; robust to CPU steal) or wall time")
     parser.add_argument("--interleave", action="store_true",
                         help="step all trackers together frame by frame (ratios robust to CPU steal)")
+    parser.add_argument("--trackers", default="",
+                        help=f"comma-separated subset of {', '.join(t[0] for t in TRACKERS)} (and CSRT)")
+    parser.add_argument("--fft", choices=fourier.FFT_BACKENDS, default=fourier.get_backend(),
+                        help="FFT engine of our trackers (default: %(default)s)")
     parser.add_argument("--memory", action="store_true")
     parser.add_argument("--first-call", action="store_true")
     args = parser.parse_args()
     global CLOCK
     CLOCK = CLOCKS[args.clock]
-    print(f"clock: {args.clock} ({'thread CPU time' if args.clock == 'cpu' else 'wall time'})")
+    fourier.set_backend(args.fft)
+    clock_name = "thread CPU time" if args.clock == "cpu" else "wall time"
+    print(f"clock: {args.clock} ({clock_name}), FFT: {args.fft}")
     with single_threaded():
         if args.memory:
             memory_run(args.max_frames)
@@ -277,7 +293,7 @@ def main() -> None:
             first_call()
         else:
             speed_table(args.max_frames, args.repeat, [s for s in args.sequences.split(",") if s] or None,
-                        args.plain, args.interleave)
+                        args.plain, args.interleave, [t for t in args.trackers.split(",") if t] or None)
 
 
 if __name__ == "__main__":

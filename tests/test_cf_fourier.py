@@ -2,9 +2,24 @@
 
 from __future__ import annotations
 
-import numpy as np
+import contextlib
+from collections.abc import Iterator
 
-from adtrack.cf import fft2, frequency_grids, half_to_full, ifft2, irfft2, resize_dft2, rfft2, shift_sample
+import numpy as np
+import pytest
+
+from adtrack.cf import (
+    fft2,
+    fourier,
+    frequency_grids,
+    half_to_full,
+    ifft2,
+    irfft2,
+    resize_dft2,
+    rfft2,
+    shift_sample,
+)
+from adtrack.errors import ConfigError
 
 
 def test_half_full_roundtrip() -> None:
@@ -44,3 +59,44 @@ def test_resize_dft2_interpolates() -> None:
     up = ifft2(resize_dft2(fft2(sig), (32, 32))).real
     np.testing.assert_allclose(up[::2, ::2], sig, atol=1e-10)
     assert resize_dft2(fft2(sig), (n, n)).shape == (n, n)
+
+
+@contextlib.contextmanager
+def _with_backend(name: str) -> Iterator[None]:
+    previous = fourier.set_backend(name)
+    try:
+        yield
+    finally:
+        fourier.set_backend(previous)
+
+
+def test_backends_agree_with_numpy_in_float32_and_float64() -> None:
+    """ducc0 and scipy.fft give numpy's transforms (same normalisation, shapes and dtypes)."""
+    rng = np.random.default_rng(7)
+    for backend in fourier.FFT_BACKENDS:
+        with _with_backend(backend):
+            for dtype, tol in ((np.float32, 2e-4), (np.float64, 1e-9)):
+                x = rng.standard_normal((46, 23, 5)).astype(dtype)  # odd and non-smooth sizes
+                c = (x + 1j * rng.standard_normal(x.shape)).astype(np.result_type(dtype, np.complex64))
+                ref = np.fft.rfft2(x, axes=(0, 1))
+                got = fourier.rfft2(x)
+                assert got.dtype == np.result_type(dtype, np.complex64) and got.shape == ref.shape
+                np.testing.assert_allclose(got, ref, atol=tol * 50)
+                np.testing.assert_allclose(fourier.irfft2(ref, (46, 23)), x, atol=tol)
+                np.testing.assert_allclose(fourier.fft2(c), np.fft.fft2(c, axes=(0, 1)), atol=tol * 50)
+                np.testing.assert_allclose(fourier.ifft2(c), np.fft.ifft2(c, axes=(0, 1)), atol=tol)
+                np.testing.assert_allclose(fourier.rfft(x, axis=1), np.fft.rfft(x, axis=1), atol=tol * 20)
+                np.testing.assert_allclose(fourier.irfft(np.fft.rfft(x, axis=0), 46, axis=0), x, atol=tol)
+                np.testing.assert_allclose(fourier.fft(c, axis=2), np.fft.fft(c, axis=2), atol=tol * 10)
+                np.testing.assert_allclose(fourier.ifft(c, axis=0), np.fft.ifft(c, axis=0), atol=tol)
+                stack = rng.standard_normal((3, 10, 12, 4)).astype(dtype)
+                ref = np.fft.rfft2(stack, axes=(1, 2))
+                np.testing.assert_allclose(fourier.rfft2(stack, axes=(1, 2)), ref, atol=tol * 50)
+            ints = np.arange(12).reshape(3, 4)  # integer input is transformed as float64
+            np.testing.assert_allclose(fourier.rfft2(ints), np.fft.rfft2(ints), atol=1e-9)
+
+
+def test_set_backend_rejects_unknown_names() -> None:
+    with pytest.raises(ConfigError, match="FFT backend"):
+        fourier.set_backend("fftw3")
+    assert fourier.get_backend() in fourier.FFT_BACKENDS

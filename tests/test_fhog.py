@@ -255,3 +255,26 @@ def test_fhog_stack_window_is_the_same_product_as_multiplying_after() -> None:
     np.testing.assert_array_equal(mod.fhog_stack(stack, 4, window=window), plain * window[None, :, :, None])
     with pytest.raises(BadFrameError, match="window"):
         mod.fhog_stack(stack, 4, window=window[:5])
+
+
+def test_colour_fast_path_equals_the_generic_channel_loop_bit_for_bit() -> None:
+    """3-channel images take a fused per-pixel path; a 4th channel copying channel 0 never wins a
+    comparison, so the generic loop over 4 channels must give the very same bits."""
+    rng = np.random.default_rng(21)
+    for shape in ((2, 2, 3), (3, 9, 3), (41, 37, 3), (64, 64, 3)):
+        patch = rng.integers(0, 256, shape, dtype=np.uint8)
+        patch[: shape[0] // 2] //= 64  # flat regions: zero gradients and ties
+        four = np.concatenate([patch, patch[:, :, :1]], axis=2)
+        a, b = fhog(patch, 4, 9), fhog(four, 4, 9)
+        assert np.array_equal(a.view(np.uint32), b.view(np.uint32))
+
+
+def test_ties_between_channels_go_to_the_first() -> None:
+    """Channel 1 = 255 - channel 0 has the same gradient norm and the opposite direction: the first
+    channel wins every tie, as gradientMex's strict '>' comparison, so the result is channel 0's."""
+    rng = np.random.default_rng(22)
+    a = rng.integers(0, 256, (36, 44), dtype=np.uint8)
+    colour = np.stack([a, 255 - a, np.full_like(a, 77)], axis=2)
+    got, want = fhog(colour, 4, 9), fhog(a, 4, 9)
+    assert np.array_equal(got.view(np.uint32), want.view(np.uint32))
+    assert not np.array_equal(fhog(255 - a, 4, 9), want)  # the second channel alone would differ

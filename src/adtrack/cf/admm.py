@@ -16,9 +16,8 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-import scipy.fft as sfft
 
-from .fourier import fft2, ifft2, irfft2, rfft2
+from .fourier import fft, fft2, ifft, ifft2, irfft, irfft2, rfft, rfft2
 
 
 def g_step(
@@ -172,14 +171,14 @@ class SupportCrop:
 
     def __call__(self, q: np.ndarray, factor: float) -> np.ndarray:
         H, W = self.size_hw
-        a = sfft.ifft(q, axis=0, workers=1)[self.rows]  # (sr, Wh, C)
-        h = sfft.irfft(a, n=W, axis=1, workers=1)  # (sr, W, C) real
+        a = ifft(q, axis=0)[self.rows]  # (sr, Wh, C)
+        h = irfft(a, n=W, axis=1)  # (sr, W, C) real
         t = np.zeros_like(h)
         t[:, self.cols] = h[:, self.cols] * factor
-        b = sfft.rfft(t, axis=1, workers=1)  # (sr, Wh, C)
+        b = rfft(t, axis=1)  # (sr, Wh, C)
         full = np.zeros((H,) + b.shape[1:], dtype=b.dtype)
         full[self.rows] = b
-        return sfft.fft(full, axis=0, workers=1, overwrite_x=True)
+        return fft(full, axis=0)
 
 
 class SupportTransform:

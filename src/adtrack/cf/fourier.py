@@ -1,38 +1,117 @@
-"""FFT helpers over the two spatial axes (scipy.fft, single worker) and Fourier-domain shifts.
+"""FFT helpers (single thread) and Fourier-domain shifts.
 
-Arrays are (H, W) or (H, W, C[, S]); transforms act on axes 0 and 1. The normalisation is numpy's
-(and MATLAB's): forward unscaled, inverse divided by H*W. "Half" spectra are the ``rfft2`` layout
-(H, W//2 + 1, ...): the trackers keep Hermitian-symmetric spectra as halves to halve the work.
+Arrays are (H, W) or (H, W, C[, S]); the 2-D transforms act on axes 0 and 1 unless ``axes`` says
+otherwise. The normalisation is numpy's (and MATLAB's): forward unscaled, inverse divided by the
+transform size. "Half" spectra are the ``rfft2`` layout (H, W//2 + 1, ...): the trackers keep
+Hermitian-symmetric spectra as halves to halve the work.
+
+Two interchangeable engines compute them: ``ducc0`` (the default; pocketfft's successor, 1.7-2.5x
+faster here on the trackers' non-smooth grids such as 46 = 2 x 23, whose odd prime factor
+scipy's pocketfft handles slowly) and ``scipy`` (scipy.fft). They agree to float rounding;
+:func:`set_backend` switches between them (benchmarks compare the two in one process).
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import scipy.fft as sfft
 
+from ..errors import ConfigError
 from .labels import centered_offsets
 
+try:
+    import ducc0.fft as _ducc
+except ImportError:  # pragma: no cover - ducc0 is a declared dependency
+    _ducc = None
+
 _AXES = (0, 1)
+FFT_BACKENDS = ("ducc0", "scipy")
+_backend = "ducc0" if _ducc is not None else "scipy"
 
 
-def fft2(x: np.ndarray) -> np.ndarray:
-    """Full 2-D FFT over axes (0, 1)."""
-    return sfft.fft2(x, axes=_AXES, workers=1)
+def set_backend(name: str) -> str:
+    """Select the FFT engine (``"ducc0"`` or ``"scipy"``) for every tracker; returns the previous one."""
+    global _backend
+    if name not in FFT_BACKENDS:
+        raise ConfigError(f"FFT backend must be one of {', '.join(FFT_BACKENDS)}, got {name!r}")
+    if name == "ducc0" and _ducc is None:
+        raise ConfigError("FFT backend 'ducc0' needs the ducc0 package (pip install ducc0)")
+    previous, _backend = _backend, name
+    return previous
 
 
-def ifft2(x: np.ndarray) -> np.ndarray:
-    """Full 2-D inverse FFT over axes (0, 1) (complex result)."""
-    return sfft.ifft2(x, axes=_AXES, workers=1)
+def get_backend() -> str:
+    """The FFT engine in use."""
+    return _backend
 
 
-def rfft2(x: np.ndarray) -> np.ndarray:
-    """Half spectrum of a real array: shape (H, W//2 + 1, ...)."""
-    return sfft.rfft2(x, axes=_AXES, workers=1)
+def _floating(x: np.ndarray) -> np.ndarray:
+    a = np.asarray(x)
+    return a if a.dtype.kind in "fc" and a.dtype.itemsize >= 4 else a.astype(np.float64)
 
 
-def irfft2(x: np.ndarray, size_hw: tuple[int, int]) -> np.ndarray:
+def _complex(x: np.ndarray) -> np.ndarray:
+    a = np.asarray(x)
+    return a if a.dtype.kind == "c" else a.astype(np.result_type(a, np.complex64))
+
+
+def fft2(x: np.ndarray, axes: Sequence[int] = _AXES) -> np.ndarray:
+    """Full 2-D FFT over ``axes``."""
+    if _backend == "ducc0":
+        return _ducc.c2c(_floating(x), axes=tuple(axes), forward=True, nthreads=1)
+    return sfft.fft2(x, axes=axes, workers=1)
+
+
+def ifft2(x: np.ndarray, axes: Sequence[int] = _AXES) -> np.ndarray:
+    """Full 2-D inverse FFT over ``axes`` (complex result)."""
+    if _backend == "ducc0":
+        return _ducc.c2c(_floating(x), axes=tuple(axes), forward=False, inorm=2, nthreads=1)
+    return sfft.ifft2(x, axes=axes, workers=1)
+
+
+def rfft2(x: np.ndarray, axes: Sequence[int] = _AXES) -> np.ndarray:
+    """Half spectrum of a real array over ``axes``: the last of them shrinks to n//2 + 1."""
+    if _backend == "ducc0":
+        return _ducc.r2c(_floating(x), axes=tuple(axes), forward=True, nthreads=1)
+    return sfft.rfft2(x, axes=axes, workers=1)
+
+
+def irfft2(x: np.ndarray, size_hw: tuple[int, int], axes: Sequence[int] = _AXES) -> np.ndarray:
     """Real inverse of a half spectrum: MATLAB's ``ifft2(X, 'symmetric')`` for spatial size ``size_hw``."""
-    return sfft.irfft2(x, s=(int(size_hw[0]), int(size_hw[1])), axes=_AXES, workers=1)
+    if _backend == "ducc0":
+        return _ducc.c2r(_complex(x), axes=tuple(axes), lastsize=int(size_hw[1]), forward=False,
+                         inorm=2, nthreads=1)
+    return sfft.irfft2(x, s=(int(size_hw[0]), int(size_hw[1])), axes=axes, workers=1)
+
+
+def fft(x: np.ndarray, axis: int = -1) -> np.ndarray:
+    """1-D FFT along ``axis``."""
+    if _backend == "ducc0":
+        return _ducc.c2c(_floating(x), axes=(axis,), forward=True, nthreads=1)
+    return sfft.fft(x, axis=axis, workers=1)
+
+
+def ifft(x: np.ndarray, axis: int = -1) -> np.ndarray:
+    """1-D inverse FFT along ``axis`` (divided by its length)."""
+    if _backend == "ducc0":
+        return _ducc.c2c(_floating(x), axes=(axis,), forward=False, inorm=2, nthreads=1)
+    return sfft.ifft(x, axis=axis, workers=1)
+
+
+def rfft(x: np.ndarray, axis: int = -1) -> np.ndarray:
+    """1-D half spectrum of a real array along ``axis``."""
+    if _backend == "ducc0":
+        return _ducc.r2c(_floating(x), axes=(axis,), forward=True, nthreads=1)
+    return sfft.rfft(x, axis=axis, workers=1)
+
+
+def irfft(x: np.ndarray, n: int, axis: int = -1) -> np.ndarray:
+    """1-D real inverse of a half spectrum, ``n`` samples long."""
+    if _backend == "ducc0":
+        return _ducc.c2r(_complex(x), axes=(axis,), lastsize=int(n), forward=False, inorm=2, nthreads=1)
+    return sfft.irfft(x, n=n, axis=axis, workers=1)
 
 
 def half_to_full(xh: np.ndarray, width: int) -> np.ndarray:

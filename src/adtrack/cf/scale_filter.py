@@ -24,10 +24,10 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-import scipy.fft as sfft
 
 from ..errors import ConfigError
 from ..features.fhog import fhog_stack
+from .fourier import fft, ifft
 from .labels import scale_label_1d
 from .resize_cv24 import resize_cv24_many
 from .sampling import RESIZE_BACKENDS, _resize_area_many, area_scales, crop, mex_resize
@@ -248,7 +248,7 @@ class ScaleFilter:
             xsf[:, :nh] = half
             np.conjugate(half[:, n - nh:0:-1], out=xsf[:, nh:])  # X[n-k] = conj(X[k]) for real samples
             return xsf
-        return sfft.fft(xs, axis=1, workers=1)
+        return fft(xs, axis=1)
 
     def _fused(self, xs: np.ndarray) -> bool:
         n = len(self.window)
@@ -267,7 +267,7 @@ class ScaleFilter:
             num[nh:] = np.conj(num[n - nh:0:-1])
         else:
             num = np.einsum("ds,ds->s", self.sf_num, self._spectrum(xs))
-        return np.real(sfft.ifft(num / (self.sf_den + self.config.scale_lambda), workers=1))
+        return np.real(ifft(num / (self.sf_den + self.config.scale_lambda)))
 
     def detect(self, image: np.ndarray, pos: tuple[float, float], current_scale: float) -> tuple[float, int]:
         """``search_scale``: the new, clamped scale factor and the recovered scale index (0-based)."""

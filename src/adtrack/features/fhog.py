@@ -10,8 +10,9 @@ The MEX takes the gradient norm with the SSE approximations ``rsqrtps``/``rcpps`
 which makes the output match the MEX on Intel CPUs; elsewhere, or with ``approx_rsqrt=False``, the
 norm is exact (differences to the MEX are then ~1e-4).
 
-Internally arrays are kept in MATLAB's column-major order (flat index ``o*nb + x*hb + y``) so the
-port reads like the original; the output is ``[row, col, channel]`` with row = image y.
+The histograms are kept in MATLAB's column-major order (flat index ``o*nb + x*hb + y``) and filled
+column by column, so every bin adds its terms in the MEX's order; the per-pixel gradient arrays are
+row-major. The output is ``[row, col, channel]`` with row = image y.
 """
 
 from __future__ import annotations
@@ -92,7 +93,10 @@ def _bins_table(n_orients: int) -> np.ndarray:
     """:func:`_orientation_bins` of the 2 * n_orients contrast-sensitive bins, cached."""
     table = _ORIENTATION_BINS.get(n_orients)
     if table is None:
-        table = _ORIENTATION_BINS[n_orients] = _orientation_bins(_ACOS_TABLE, 2 * n_orients)
+        table = _orientation_bins(_ACOS_TABLE, 2 * n_orients)
+        if 2 * n_orients <= 256:  # a table 4x smaller stays in L1 for the per-pixel gather
+            table = table.astype(np.uint8)
+        _ORIENTATION_BINS[n_orients] = table
     return table
 
 
@@ -202,13 +206,62 @@ def fhog_num_channels(n_orients: int = 9) -> int:
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _best_of_three_gradients(planar, bm2, bgx, bgy):
+    """:func:`_best_channel_gradients` of a 3-channel image, one pass per row."""
+    _, h, w = planar.shape
+    for y in range(h):
+        yp = max(y - 1, 0)
+        yn = min(y + 1, h - 1)
+        ry = _HALF if 0 < y < h - 1 else _ONE
+        bm = bm2[y]
+        bx = bgx[y]
+        by = bgy[y]
+        r0, r1, r2 = planar[0, y], planar[1, y], planar[2, y]
+        p0, p1, p2 = planar[0, yp], planar[1, yp], planar[2, yp]
+        n0, n1, n2 = planar[0, yn], planar[1, yn], planar[2, yn]
+        for x in range(1, w - 1):
+            gx0 = (r0[x + 1] - r0[x - 1]) * _HALF
+            gy0 = (n0[x] - p0[x]) * ry
+            m0 = gx0 * gx0 + gy0 * gy0
+            gx1 = (r1[x + 1] - r1[x - 1]) * _HALF
+            gy1 = (n1[x] - p1[x]) * ry
+            m1 = gx1 * gx1 + gy1 * gy1
+            gx2 = (r2[x + 1] - r2[x - 1]) * _HALF
+            gy2 = (n2[x] - p2[x]) * ry
+            m2 = gx2 * gx2 + gy2 * gy2
+            t1 = m1 > m0
+            bmv = m1 if t1 else m0
+            bxv = gx1 if t1 else gx0
+            byv = gy1 if t1 else gy0
+            t2 = m2 > bmv
+            bm[x] = m2 if t2 else bmv
+            bx[x] = gx2 if t2 else bxv
+            by[x] = gy2 if t2 else byv
+        for x in (0, w - 1):
+            xp = max(x - 1, 0)
+            xn = min(x + 1, w - 1)
+            for c in range(3):
+                gxv = (planar[c, y, xn] - planar[c, y, xp]) * _ONE
+                gyv = (planar[c, yn, x] - planar[c, yp, x]) * ry
+                m2 = gxv * gxv + gyv * gyv
+                if c == 0 or m2 > bm[x]:
+                    bm[x] = m2
+                    bx[x] = gxv
+                    by[x] = gyv
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _best_channel_gradients(planar, bm2, bgx, bgy):
     """Per pixel, the (Gx, Gy) of the channel with the largest Gx^2 + Gy^2 (first one on ties).
 
     Central differences halved, one-sided (not halved) at the borders, as gradientMex ``grad1``.
-    The interior loop is branch-free so that LLVM vectorises it.
+    The interior loop is branch-free so that LLVM vectorises it; colour images take all three
+    channels per pixel in registers (the same comparisons in the same channel order).
     """
     d, h, w = planar.shape
+    if d == 3:
+        _best_of_three_gradients(planar, bm2, bgx, bgy)
+        return
     for y in range(h):
         yp = max(y - 1, 0)
         yn = min(y + 1, h - 1)
@@ -239,28 +292,23 @@ def _best_channel_gradients(planar, bm2, bgx, bgy):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _grad_mag(planar, obins, approx, bm2, bgx, bgy, mag, ori, rows, smag, sori, nb, s_inv2):
-    """gradientMag of a (C, H, W) image and the per-pixel inputs of :func:`_grad_hist`, stored [x, y]:
-    ``mag`` = magnitude * ``s_inv2``, ``ori`` = nearest orientation bin of the full orientation in
-    [0, 2pi) (``obins``, :func:`_orientation_bins`) times ``nb``. ``bm2``, ``bgx``, ``bgy`` (H, W),
-    ``rows`` (3, W) and ``smag`` (S, W) are float32 scratch, ``sori`` (S, W) int32: rows are computed
-    in strips of S and transposed a strip at a time (whole cache lines of ``mag`` and ``ori``)."""
+def _grad_mag(planar, obins, approx, bm2, bgx, bgy, mag, ori, rows, irow, s_inv2):
+    """gradientMag of a (C, H, W) image and the per-pixel inputs of :func:`_grad_hist`, row-major
+    (H, W): ``mag`` = magnitude * ``s_inv2``, ``ori`` = nearest orientation bin of the full
+    orientation in [0, 2pi) (``obins``, :func:`_orientation_bins`). ``bm2``, ``bgx``, ``bgy`` (H, W)
+    and ``rows`` (2, W) are float32 scratch, ``irow`` (W,) int32."""
     d, h, w = planar.shape
-    strip = smag.shape[0]
     _best_channel_gradients(planar, bm2, bgx, bgy)
     inv = rows[0]
     magrow = rows[1]
     w4 = w - w % 4
-    gxn = rows[2]
-    gxn_bits = gxn.view(np.uint32)
     sign = np.uint32(0x80000000)
     off = np.int32(_ACOS_N + _ACOS_B)
-    n_acos = np.uint32(obins.size // 2)
+    n_acos = np.int32(obins.size // 2)
     for y in range(h):
         m2row = bm2[y]
-        sy = y % strip
-        mrow = smag[sy]
-        orow = sori[sy]
+        mrow = mag[y]
+        orow = ori[y]
         if approx:
             for x in range(0, w4, 4):
                 _approx_rsqrt4(m2row, inv, x)
@@ -282,37 +330,33 @@ def _grad_mag(planar, obins, approx, bm2, bgx, bgy, mag, ori, rows, smag, sori, 
         gxrow = bgx[y]
         gyrow = bgy[y]
         gy_bits = gyrow.view(np.uint32)
-        for x in range(w):  # the MEX xors in the sign bit of Gy (so -0.0 flips too); branch-free here
-            gxn[x] = gxrow[x] * inv[x] * _ACOS_MULT
-            gxn_bits[x] = gxn_bits[x] ^ (gy_bits[x] & sign)
-        for x in range(w):  # acos-table index: truncation toward zero, as _mm_cvttps_epi32
-            i = np.uint32(np.int32(gxn[x]) + off) + n_acos * np.uint32(gyrow[x] < _ZERO)
-            orow[x] = obins[i] * nb
-        if sy == strip - 1 or y == h - 1:
-            y0 = y - sy
-            for x in range(w):
-                for k in range(sy + 1):
-                    mag[x, y0 + k] = smag[k, x]
-                    ori[x, y0 + k] = sori[k, x]
+        for x in range(w):
+            # the MEX xors in the sign bit of Gy (so -0.0 flips too): a negation, branch-free here;
+            # then the acos-table index, truncated toward zero as _mm_cvttps_epi32
+            t = gxrow[x] * inv[x] * _ACOS_MULT
+            t = -t if (gy_bits[x] & sign) != 0 else t
+            irow[x] = np.int32(t) + off + (n_acos if gyrow[x] < _ZERO else np.int32(0))
+        for x in range(w):  # the gather on its own: the loop above vectorises
+            orow[x] = obins[np.uint32(irow[x])]
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _grad_hist(m0s, o0s, hist, h, w, bin_size, n_orients):
+def _grad_hist(mag, ori, hist, h, w, bin_size, n_orients):
     """Histograms with softBin = -1 (nearest orientation, bilinear space); flat index o*nb + x*hb + y.
-    ``m0s`` and ``o0s`` are the weights and orientation offsets of :func:`_grad_mag`."""
+    ``mag`` and ``ori`` (H, W) are the weights and orientation bins of :func:`_grad_mag`; pixels are
+    visited column by column as in the MEX, so every bin sums its terms in the MEX's order."""
     hb = h // bin_size
     wb = w // bin_size
     h0 = hb * bin_size
     w0 = wb * bin_size
     nb = wb * hb
+    unb = np.uint64(nb)
     s = np.float32(bin_size)
     s_inv = _ONE / s
     init = (_ZERO + _HALF) * s_inv - _HALF
     xb = init
     half_bin = bin_size // 2
     for x in range(w0):
-        o0 = o0s[x]
-        m0 = m0s[x]
         has_lf = xb >= _ZERO
         xb0 = int(xb) if has_lf else -1
         has_rt = xb0 < wb - 1
@@ -329,11 +373,12 @@ def _grad_hist(m0s, o0s, hist, h, w, bin_size, n_orients):
             xyd = xd * yd
             ms1 = yd - xyd
             ms3 = xyd
-            k = np.uint64(base + o0[y] + 1)
+            mv = mag[y, x]
+            k = np.uint64(base + 1) + np.uint64(ori[y, x]) * unb  # unsigned: no negative-index check
             if has_lf:
-                hist[k] += ms1 * m0[y]
+                hist[k] += ms1 * mv
             if has_rt:
-                hist[k + np.uint64(hb)] += ms3 * m0[y]
+                hist[k + np.uint64(hb)] += ms3 * mv
             y += 1
         # main rows: top and bottom bins
         while True:
@@ -348,8 +393,8 @@ def _grad_hist(m0s, o0s, hist, h, w, bin_size, n_orients):
             ms1 = yd - xyd
             ms2 = xd - xyd
             ms3 = xyd
-            mv = m0[y]
-            k = np.uint64(base + o0[y])  # unsigned (modular) offsets: no negative-index check
+            mv = mag[y, x]
+            k = np.uint64(base) + np.uint64(ori[y, x]) * unb
             if has_lf:
                 hist[k] += ms0 * mv
                 hist[k + np.uint64(1)] += ms1 * mv
@@ -367,11 +412,12 @@ def _grad_hist(m0s, o0s, hist, h, w, bin_size, n_orients):
             xyd = xd * yd
             ms0 = _ONE - xd - yd + xyd
             ms2 = xd - xyd
-            k = np.uint64(base + o0[y])
+            mv = mag[y, x]
+            k = np.uint64(base) + np.uint64(ori[y, x]) * unb
             if has_lf:
-                hist[k] += ms0 * m0[y]
+                hist[k] += ms0 * mv
             if has_rt:
-                hist[k + np.uint64(hb)] += ms2 * m0[y]
+                hist[k + np.uint64(hb)] += ms2 * mv
             y += 1
     # boundary cells only collect 7/8 of an interior cell's weight (corners are scaled twice)
     for o in range(n_orients):
@@ -477,13 +523,13 @@ def _fhog_into(planar, obins, bin_size, n_orients, clip, approx, res, sc, window
     """fHOG of a (C, H, W) float32 image into ``res`` (H // bin, W // bin, 3 * n_orients + 4), with the
     scratch of :func:`_fhog_scratch`; multiplied by the float32 ``window`` (H // bin, W // bin) unless
     it is empty."""
-    bm2, bgx, bgy, mag, ori, rows, smag, sori, r1, r2, out = sc
+    bm2, bgx, bgy, mag, ori, rows, irow, r1, r2, out = sc
     d, h, w = planar.shape
     hb = h // bin_size
     wb = w // bin_size
     nbo = hb * wb * n_orients
     s = np.float32(bin_size)
-    _grad_mag(planar, obins, approx, bm2, bgx, bgy, mag, ori, rows, smag, sori, hb * wb, _ONE / s / s)
+    _grad_mag(planar, obins, approx, bm2, bgx, bgy, mag, ori, rows, irow, _ONE / s / s)
     r1[:] = _ZERO
     _grad_hist(mag, ori, r1, h, w, bin_size, n_orients * 2)
     for i in range(nbo):
@@ -512,9 +558,9 @@ def _fhog_scratch(h, w, bin_size, n_orients):  # pragma: no cover - numba
     hb = h // bin_size
     wb = w // bin_size
     f32 = np.float32
-    return (np.empty((h, w), f32), np.empty((h, w), f32), np.empty((h, w), f32), np.empty((w, h), f32),
-            np.empty((w, h), np.int32), np.empty((3, w), f32), np.empty((16, w), f32),
-            np.empty((16, w), np.int32), np.empty(2 * n_orients * hb * wb, f32),
+    return (np.empty((h, w), f32), np.empty((h, w), f32), np.empty((h, w), f32), np.empty((h, w), f32),
+            np.empty((h, w), np.int32), np.empty((2, w), f32), np.empty(w, np.int32),
+            np.empty(2 * n_orients * hb * wb, f32),
             np.empty(n_orients * hb * wb, f32), np.empty((3 * n_orients + 4, wb, hb), f32))
 
 
@@ -527,15 +573,31 @@ def _fhog_kernel(planar, obins, bin_size, n_orients, clip, approx):  # pragma: n
     return res
 
 
+@numba.njit(cache=True, error_model="numpy")
+def _deinterleave(img, planar):  # pragma: no cover - numba
+    """(H, W, D) -> (D, H, W) float32, one source row at a time (a pure conversion)."""
+    h, w, d = img.shape
+    if d == 3:
+        for y in range(h):
+            src = img[y]
+            o0, o1, o2 = planar[0, y], planar[1, y], planar[2, y]
+            for x in range(w):
+                o0[x] = np.float32(src[x, 0])
+                o1[x] = np.float32(src[x, 1])
+                o2[x] = np.float32(src[x, 2])
+        return
+    for c in range(d):
+        for y in range(h):
+            row = planar[c, y]
+            for x in range(w):
+                row[x] = np.float32(img[y, x, c])
+
+
 @numba.njit(cache=True)
 def _to_planar(arr):
     h, w, d = arr.shape
     out = np.empty((d, h, w), dtype=np.float32)
-    for c in range(d):  # contiguous writes (a pure conversion: the order does not change values)
-        for y in range(h):
-            row = out[c, y]
-            for x in range(w):
-                row[x] = np.float32(arr[y, x, c])
+    _deinterleave(arr, out)
     return out
 
 
@@ -546,11 +608,7 @@ def _fhog_stack_kernel(stack, obins, bin_size, n_orients, clip, approx, out, win
     planar = np.empty((d, h, w), dtype=np.float32)
     sc = _fhog_scratch(h, w, bin_size, n_orients)
     for i in range(n):
-        img = stack[i]
-        for c in range(d):
-            for y in range(h):
-                for x in range(w):
-                    planar[c, y, x] = np.float32(img[y, x, c])
+        _deinterleave(stack[i], planar)
         _fhog_into(planar, obins, bin_size, n_orients, clip, approx, out[i], sc, window)
 
 

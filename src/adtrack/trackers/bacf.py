@@ -21,7 +21,6 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-import scipy.fft as sfft
 
 from .. import registry
 from ..boxes import Box
@@ -210,7 +209,7 @@ class BACF(Tracker):
         h, w = self.use_sz
         if c.fast:
             stack = self._fast_features(image, self.scale * self.scale_factors)
-            xtf = sfft.rfft2(stack, axes=(1, 2), workers=1)  # (S, H, W//2+1, C)
+            xtf = rfft2(stack, axes=(1, 2))  # (S, H, W//2+1, C)
             responsef = _response_f(self.g_f, xtf)
         else:
             stack = np.empty((n, h, w, self.g_f.shape[2]), dtype=np.float32)
@@ -218,7 +217,7 @@ class BACF(Tracker):
                 crop_sz = _mround(self.sz * self.scale * factor).astype(int)
                 self._windowed_features(extract_patch(image, self.pos, crop_sz, out_sz, backend=c.resize),
                                         out=stack[s])
-            xtf = sfft.rfft2(stack, axes=(1, 2), workers=1)  # (S, H, W//2+1, C)
+            xtf = rfft2(stack, axes=(1, 2))  # (S, H, W//2+1, C)
             responsef = np.einsum("ijk,sijk->ijs", np.conj(self.g_f), xtf)
         response = irfft2(responsef, self.use_sz)
         peak = resp_newton(response, half_to_full(responsef, w), c.newton_iterations, self.ky, self.kx,
