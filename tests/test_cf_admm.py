@@ -109,3 +109,20 @@ def test_support_crop_equals_h_step(size: tuple[int, int], support: tuple[int, i
     expected = h_step(q / mu, np.zeros_like(q), mu, T, lam, size, support, half=True)
     got = SupportCrop(size, support)(q, T / (mu * T + lam))
     np.testing.assert_allclose(got, expected, atol=1e-10 * np.abs(expected).max())
+
+
+def test_bacf_first_g_step_skips_the_zero_sums_bit_for_bit() -> None:
+    """With h = l = 0 the first G step may skip S_lx and S_hx: the same bits, signed zeros included."""
+    from adtrack.cf.admm import _g_and_q, sum_xx
+
+    rng = np.random.default_rng(11)
+    xf = (rng.standard_normal((12, 7, 5)) + 1j * rng.standard_normal((12, 7, 5))).astype(np.complex64)
+    xf[2] = 0
+    xf[4, :, 1] = -0.0
+    yf = (rng.standard_normal((12, 7)) + 1j * rng.standard_normal((12, 7))).astype(np.complex64)
+    zero = np.zeros_like(xf)
+    out = [np.empty_like(xf) for _ in range(4)]
+    _g_and_q(xf, yf, zero, zero, sum_xx(xf), 1.0, 84.0, out[0], out[1], False)
+    _g_and_q(xf, yf, zero, zero, sum_xx(xf), 1.0, 84.0, out[2], out[3], True)
+    assert np.array_equal(out[0].view(np.uint32), out[2].view(np.uint32))
+    assert np.array_equal(out[1].view(np.uint32), out[3].view(np.uint32))

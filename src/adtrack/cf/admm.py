@@ -140,7 +140,7 @@ def train_bacf(
         crop = support_transform(size_hw, support_hw, xf.dtype)
         yf = np.ascontiguousarray(yf, dtype=xf.dtype)
         for it in range(settings.iterations):
-            _g_and_q(xf, yf, h_f, l_f, s_xx, mu, T, g_f, q)
+            _g_and_q(xf, yf, h_f, l_f, s_xx, mu, T, g_f, q, it == 0)
             if it == settings.iterations - 1:
                 break  # only g is returned: the last H and L steps would not change it
             crop(q, T / (mu * T + settings.lam), out=h_f)
@@ -243,8 +243,10 @@ def support_transform(size_hw: tuple[int, int], support_hw: tuple[int, int],
 
 
 @numba.njit(cache=True)
-def _g_and_q(xf, yf, h_f, l_f, s_xx, mu, T, g_out, q_out):  # pragma: no cover - numba
-    """:func:`g_step` per frequency, also writing the H-step input ``q = mu g + l``."""
+def _g_and_q(xf, yf, h_f, l_f, s_xx, mu, T, g_out, q_out, zero_hl=False):  # pragma: no cover - numba
+    """:func:`g_step` per frequency, also writing the H-step input ``q = mu g + l``. ``zero_hl``: h and
+    l are all zero (the first iteration), so the sums S_lx and S_hx are +0 and their loops are skipped
+    (the same bits: each starts at +0 and adds only signed zeros)."""
     n_rows, n_cols, n_ch = xf.shape
     inv_tmu = 1.0 / (T * mu)
     inv_mu = 1.0 / mu
@@ -252,10 +254,11 @@ def _g_and_q(xf, yf, h_f, l_f, s_xx, mu, T, g_out, q_out):  # pragma: no cover -
         for j in range(n_cols):
             s_lx = 0j
             s_hx = 0j
-            for c in range(n_ch):
-                xc = xf[i, j, c].conjugate()
-                s_lx += xc * l_f[i, j, c]
-                s_hx += xc * h_f[i, j, c]
+            if not zero_hl:
+                for c in range(n_ch):
+                    xc = xf[i, j, c].conjugate()
+                    s_lx += xc * l_f[i, j, c]
+                    s_hx += xc * h_f[i, j, c]
             sxx = s_xx[i, j]
             y = yf[i, j]
             coef = (sxx * y * inv_tmu - s_lx * inv_mu + s_hx) / (sxx + T * mu)
