@@ -164,8 +164,19 @@ def _has_fast_switch(name: str) -> bool:
     return "fast" in {f.name for f in dataclasses.fields(adtrack.make_config(name))}
 
 
+def scaled_box(box: np.ndarray, factor: float, frame_hw: tuple[int, int]) -> np.ndarray:
+    """``box`` (x, y, w, h) grown by ``factor`` about its centre, kept inside the frame: a larger
+    target on the same frames, to see how each tracker's cost grows with the target."""
+    x, y, w, h = (float(v) for v in box)
+    fh, fw = frame_hw
+    w2, h2 = min(w * factor, fw - 1.0), min(h * factor, fh - 1.0)
+    x2 = min(max(x + w / 2 - w2 / 2, 0.0), fw - w2)
+    y2 = min(max(y + h / 2 - h2 / 2, 0.0), fh - h2)
+    return np.array([x2, y2, w2, h2])
+
+
 def speed_table(max_frames: int, repeat: int, names: list[str] | None, plain: bool = False,
-                interleave: bool = False, only: list[str] | None = None) -> None:
+                interleave: bool = False, only: list[str] | None = None, box_scale: float = 1.0) -> None:
     trackers = TRACKERS + tuple(t for t in PLAIN if _has_fast_switch(t[1])) if plain else TRACKERS
     if only:  # CSRT stays: every ratio is to it
         trackers = tuple(t for t in trackers if t[0] in only or t[0] == "opencv_csrt")
@@ -174,6 +185,8 @@ def speed_table(max_frames: int, repeat: int, names: list[str] | None, plain: bo
         seqs = [s for s in seqs if s.name in names]
     if not seqs:
         raise SystemExit("no shared sequences found: set ADTRACK_SHARED")
+    if box_scale != 1.0:
+        print(f"initial boxes grown {box_scale:g}x about their centres (larger targets, same frames)")
     # warm up numba kernels and the CN table outside the timed runs
     warm = [seqs[0].frame(i) for i in range(3)]
     for _, tname, ov in trackers:
@@ -189,12 +202,13 @@ def speed_table(max_frames: int, repeat: int, names: list[str] | None, plain: bo
     for seq in seqs:
         n = min(len(seq), max_frames)
         frames = [seq.frame(i) for i in range(n)]
+        box = seq.init_box if box_scale == 1.0 else scaled_box(seq.init_box, box_scale, frames[0].shape[:2])
         row: dict[str, float] = {}
         for _ in range(repeat):
             if interleave:
-                got = run_interleaved(trackers, frames, seq.init_box)
+                got = run_interleaved(trackers, frames, box)
             else:
-                got = {label: run(tname, ov, frames, seq.init_box) for label, tname, ov in trackers}
+                got = {label: run(tname, ov, frames, box) for label, tname, ov in trackers}
             row = {label: max(row.get(label, 0.0), v) for label, v in got.items()}
         for label, v in row.items():
             fps[label].append(v)
@@ -202,7 +216,7 @@ def speed_table(max_frames: int, repeat: int, names: list[str] | None, plain: bo
             if label not in row:
                 continue
             _, tname, ov = next(t for t in TRACKERS if t[0] == label)
-            run(tname, ov, frames, seq.init_box, clocks[label])
+            run(tname, ov, frames, box, clocks[label])
             staged_frames[label] += n - 1
         print(f"{seq.name:14s} {n:6d} " + " ".join(f"{row[label]:{width}.1f}" for label, _, _ in trackers)
               + _ratios(row))
@@ -278,6 +292,8 @@ def main() -> None:
                         help=f"comma-separated subset of {', '.join(t[0] for t in TRACKERS)} (and CSRT)")
     parser.add_argument("--fft", choices=fourier.FFT_BACKENDS, default=fourier.get_backend(),
                         help="FFT engine of our trackers (default: %(default)s)")
+    parser.add_argument("--box-scale", type=float, default=1.0,
+                        help="grow every initial box by this factor about its centre (large targets)")
     parser.add_argument("--memory", action="store_true")
     parser.add_argument("--first-call", action="store_true")
     args = parser.parse_args()
@@ -293,7 +309,8 @@ def main() -> None:
             first_call()
         else:
             speed_table(args.max_frames, args.repeat, [s for s in args.sequences.split(",") if s] or None,
-                        args.plain, args.interleave, [t for t in args.trackers.split(",") if t] or None)
+                        args.plain, args.interleave, [t for t in args.trackers.split(",") if t] or None,
+                        args.box_scale)
 
 
 if __name__ == "__main__":

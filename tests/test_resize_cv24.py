@@ -8,8 +8,8 @@ import cv2
 import numpy as np
 import pytest
 
-from adtrack.cf.resize_cv24 import resize_cv24, resize_cv24_many
-from adtrack.cf.sampling import mex_resize
+from adtrack.cf.resize_cv24 import resize_cv24, resize_cv24_crop, resize_cv24_many
+from adtrack.cf.sampling import extract_patch, mex_resize
 
 F32 = np.float32
 
@@ -170,3 +170,83 @@ def test_crop_views_batches_and_mex_resize_agree() -> None:
     np.testing.assert_array_equal(out[0], resize_cv24(view, (36, 36), True))
     np.testing.assert_array_equal(out[1], resize_cv24(frame[0:40, 5:45], (36, 36), False))
     assert not out[2].any()
+
+
+def _clamped_crop(frame: np.ndarray, top: int, left: int, h: int, w: int) -> np.ndarray:
+    ys = np.clip(np.arange(top, top + h), 0, frame.shape[0] - 1)
+    xs = np.clip(np.arange(left, left + w), 0, frame.shape[1] - 1)
+    return frame[ys][:, xs]
+
+
+@pytest.mark.parametrize("cn", [3, 1])
+def test_many_replicates_crops_past_the_border(cn: int) -> None:
+    rng = np.random.default_rng(11 + cn)
+    frame = _image(rng, 50, 70, 3)
+    base = frame if cn == 3 else frame[:, :, :1]  # a channel slice: read in place, pixel stride 3
+    # (top, left, h, w): across each border, a corner, past the frame entirely, and inside
+    crops = [(-9, 10, 41, 37), (20, -15, 43, 40), (30, 50, 39, 41), (-20, -30, 44, 47), (60, 80, 40, 42),
+             (-50, 20, 30, 30), (5, 5, 36, 36), (-4, 40, 72, 72), (10, -6, 20, 18), (40, 60, 33, 35)]
+    tops, lefts = np.array([c[0] for c in crops]), np.array([c[1] for c in crops])
+    sizes = np.array([c[2:] for c in crops])
+    dh = dw = 36
+    area = dw <= sizes[:, 0]
+    out = np.zeros((len(crops), dh, dw, cn), np.uint8)
+    resize_cv24_many(base, tops, lefts, sizes, area, np.ones(len(crops), bool), out)
+    for i, (top, left, h, w) in enumerate(crops):
+        patch = np.ascontiguousarray(_clamped_crop(base, top, left, h, w))
+        if (h, w) == (dh, dw):
+            expected = patch
+        elif area[i] and h >= dh and w >= dw and (h % dh or w % dw):
+            expected = _ref_area(patch, dh, dw)
+        elif area[i] and h >= dh and w >= dw:  # integer factors: block means, half to even
+            ky, kx = h // dh, w // dw
+            sums = patch.reshape(dh, ky, dw, kx, cn).sum(axis=(1, 3), dtype=np.int64).astype(F32)
+            expected = np.clip(np.rint(sums * (F32(1) / F32(ky * kx))), 0, 255).astype(np.uint8)
+        else:
+            expected = _ref_linear(patch, dh, dw, area_mode=bool(area[i]))
+        np.testing.assert_array_equal(out[i], expected, err_msg=str(crops[i]))
+        np.testing.assert_array_equal(out[i], resize_cv24(patch, (dh, dw), bool(area[i])))
+
+
+@pytest.mark.parametrize(("shape_in", "shape_out"),
+                         [((61, 83), (20, 24)), ((90, 70), (25, 19)), ((40, 40), (40, 37))])
+def test_area_long_runs_and_unit_axis(shape_in: tuple, shape_out: tuple) -> None:
+    # factors above 3 (runs of 5 source pixels: the general path) and an axis kept at scale 1
+    rng = np.random.default_rng(sum(shape_out))
+    for cn in (3, 1):
+        img = _image(rng, *shape_in, cn)
+        np.testing.assert_array_equal(resize_cv24(img, shape_out, area=True), _ref_area(img, *shape_out))
+
+
+def test_many_rejects_bad_output_and_sizes() -> None:
+    frame = np.zeros((20, 20, 3), np.uint8)
+    one = np.array([0])
+    with pytest.raises(ValueError, match="out"):
+        resize_cv24_many(frame, one, one, np.array([[10, 10]]), np.array([True]), np.array([True]),
+                         np.zeros((1, 5, 5, 1), np.uint8))
+    with pytest.raises(ValueError, match="sizes"):
+        resize_cv24_many(frame, one, one, np.array([[0, 10]]), np.array([True]), np.array([True]),
+                         np.zeros((1, 5, 5, 3), np.uint8))
+
+
+def test_single_crop_and_fast_extract_patch_match_crop_then_resize() -> None:
+    rng = np.random.default_rng(5)
+    frame = _image(rng, 60, 80)
+    for center, size, out_hw in (((3.5, 70.2), (31, 29), (24, 24)), ((30, 40), (20, 20), (26, 26)),
+                                 ((59, 2), (17, 23), (17, 23)), ((-10, 100), (12, 12), (6, 6)),
+                                 ((30, 40), (0, 9), (4, 4))):
+        expected = extract_patch(frame, center, size, out_hw, backend="opencv24")  # crop, then resize
+        fast = extract_patch(frame, center, size, out_hw, fast=True, backend="opencv24")
+        np.testing.assert_array_equal(fast, expected, err_msg=str((center, size)))
+        h, w = (v if v >= 1 else 2 for v in size)  # get_pixels
+        top, left = math.floor(center[0]) - h // 2, math.floor(center[1]) - w // 2
+        single = resize_cv24_crop(frame, top, left, (h, w), out_hw, out_hw[1] <= h)
+        np.testing.assert_array_equal(single, expected)
+
+
+@pytest.mark.parametrize("cn", [2, 4])
+def test_two_and_four_channels_take_the_general_paths(cn: int) -> None:
+    rng = np.random.default_rng(cn)
+    img = rng.integers(0, 256, (47, 53, cn), dtype=np.uint8)
+    np.testing.assert_array_equal(resize_cv24(img, (30, 35), area=True), _ref_area(img, 30, 35))
+    np.testing.assert_array_equal(resize_cv24(img, (60, 70), area=False), _ref_linear(img, 60, 70))

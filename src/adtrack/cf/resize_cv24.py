@@ -13,8 +13,10 @@ two paths, so ``cv2.resize`` of today gives patches that differ by one grey leve
   elements go through the SSE2 approximation (``mulhi`` of pre-shifted rows) and which through the
   exact scalar rounding depends on the vector loop tails, which differ between versions.
 
-The trackers choose this port or ``cv2.resize`` with their ``resize`` setting. All kernels take
-(H, W, C) uint8 arrays with C <= 4 and return a new array.
+The trackers choose this port or ``cv2.resize`` with their ``resize`` setting. The kernels read
+(H, W, C) uint8 sources with C <= 4 through a flat view (element (y, x, c) at ``y * rs + x * ps + c``)
+and resample crops of them, clamping crop rows and columns that fall outside (replicate padding),
+so that a tracker resamples all its patches of a frame in one compiled call without copying crops.
 """
 
 from __future__ import annotations
@@ -24,6 +26,11 @@ from collections.abc import Sequence
 
 import numba
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
+
+from ..errors import BadFrameError
 
 _COEF_BITS = 11
 _COEF_SCALE = 1 << _COEF_BITS
@@ -31,6 +38,135 @@ _DBL_EPS = 2.220446049250313e-16
 
 
 _ROUND_MAGIC = np.float32(2.0**23)
+
+
+def _lanes_ptr(context, builder, aryty, ary, idx, vec_t):
+    """LLVM pointer to ``vec_t`` lanes starting at element ``idx`` (an intp value) of a 1-D array."""
+    data = context.make_array(aryty)(context, builder, ary).data
+    return builder.bitcast(builder.gep(data, [idx]), vec_t.as_pointer())
+
+
+def _pixel_sums_codegen(n_rows):
+    """Codegen of :func:`_pixel_sums2` for ``n_rows`` rows sharing the table values: 4 lanes at a time,
+    ``((s[o0] * w0 + s[o1] * w1) + s[o2] * w2) + ...`` per lane with plain IEEE multiplies and adds
+    (no contraction), i.e. exactly the scalar expression of every lane."""
+
+    def codegen(context, builder, signature, args):
+        argtys = signature.args
+        dsts, srcs = args[:n_rows], args[n_rows + 1:2 * n_rows + 1]
+        offs, wts = args[2 * n_rows + 1], args[2 * n_rows + 2]
+        offs_t, wts_t = argtys[2 * n_rows + 1], argtys[2 * n_rows + 2]
+        vec_t = ir.VectorType(ir.FloatType(), 4)
+        zero32 = ir.Constant(ir.IntType(32), 0)
+        bcast = ir.Constant(ir.VectorType(ir.IntType(32), 4), [0, 0, 0, 0])
+        sums = [None] * n_rows
+        for k in range(len(offs_t)):
+            o = context.cast(builder, builder.extract_value(offs, k), offs_t.dtype, types.intp)
+            w = context.cast(builder, builder.extract_value(wts, k), wts_t.dtype, types.float32)
+            wv = builder.insert_element(ir.Constant(vec_t, None), w, zero32)
+            wv = builder.shuffle_vector(wv, wv, bcast)
+            for r in range(n_rows):
+                ptr = _lanes_ptr(context, builder, argtys[n_rows + 1 + r], srcs[r], o, vec_t)
+                v = builder.load(ptr, align=4)
+                t = builder.fmul(v, wv)
+                sums[r] = t if sums[r] is None else builder.fadd(sums[r], t)
+        do = context.cast(builder, args[n_rows], argtys[n_rows], types.intp)
+        for r in range(n_rows):
+            builder.store(sums[r], _lanes_ptr(context, builder, argtys[r], dsts[r], do, vec_t), align=4)
+        return context.get_dummy_value()
+
+    return codegen
+
+
+def _pixel_sums_types(dsts, do, srcs, offs, wts):
+    arrays = dsts + srcs
+    if not all(isinstance(a, types.Array) and a.ndim == 1 and a.layout == "C" for a in arrays):
+        return False
+    if any(a.dtype != types.float32 for a in arrays):
+        return False
+    return (isinstance(offs, types.UniTuple) and isinstance(wts, types.UniTuple) and len(offs) == len(wts)
+            and isinstance(offs.dtype, types.Integer) and isinstance(do, types.Integer))
+
+
+@intrinsic
+def _pixel_sums2(typingctx, dst0, dst1, dst_off, src0, src1, offs, wts):
+    """``dst[dst_off + c] = sum_k src[offs[k] + c] * wts[k]`` (terms in order) for c < 4 and the two rows
+    (``src0`` into ``dst0``, ``src1`` into ``dst1``), one 4-lane vector op per term and row; float32
+    1-D arrays, bounds not checked. For 3-channel rows the 4th lane is the next pixel's: the stores
+    of increasing pixels overwrite it."""
+    if not _pixel_sums_types((dst0, dst1), dst_off, (src0, src1), offs, wts):
+        return None
+    return types.void(dst0, dst1, dst_off, src0, src1, offs, wts), _pixel_sums_codegen(2)
+
+
+@intrinsic
+def _vresize8(typingctx, h0, h1, b0, b1, out, i, o):
+    """``out[o:o + 8] = min((((h0 >> 4) * b0 >> 16) + ((h1 >> 4) * b1 >> 16) + 2) >> 2, 255)`` over
+    ``h0[i:i + 8]``, ``h1[i:i + 8]`` in 8 int32 lanes (the products stay below 2**31: h >> 4 <= 32640
+    and the weights are <= 2048), i.e. the scalar expression of :func:`_vresize_row` per lane."""
+    i32 = types.Array(types.int32, 1, "C")
+    if h0 != i32 or h1 != i32 or out != types.Array(types.uint8, 1, "C"):
+        return None
+
+    def codegen(context, builder, signature, args):
+        h0_v, h1_v, b0_v, b1_v, out_v, i_v, o_v = args
+        lane_t = ir.IntType(32)
+        vec_t = ir.VectorType(lane_t, 8)
+        byte_t = ir.VectorType(ir.IntType(8), 8)
+        idx = context.cast(builder, i_v, signature.args[5], types.intp)
+
+        def splat(value):
+            return ir.Constant(vec_t, [value] * 8)
+
+        def weight(value, ty):
+            w = context.cast(builder, value, ty, types.int32)
+            wv = builder.insert_element(ir.Constant(vec_t, None), w, ir.Constant(lane_t, 0))
+            return builder.shuffle_vector(wv, wv, ir.Constant(ir.VectorType(lane_t, 8), [0] * 8))
+
+        def term(h_v, h_t, w_v, w_t):
+            v = builder.load(_lanes_ptr(context, builder, h_t, h_v, idx, vec_t), align=4)
+            return builder.ashr(builder.mul(builder.ashr(v, splat(4)), weight(w_v, w_t)), splat(16))
+
+        v = builder.add(term(h0_v, signature.args[0], b0_v, signature.args[2]),
+                        term(h1_v, signature.args[1], b1_v, signature.args[3]))
+        v = builder.ashr(builder.add(v, splat(2)), splat(2))
+        v = builder.select(builder.icmp_signed(">", v, splat(255)), splat(255), v)
+        pos = builder.add(context.cast(builder, o_v, signature.args[6], types.intp), idx)
+        data = context.make_array(signature.args[4])(context, builder, out_v).data
+        ptr = builder.bitcast(builder.gep(data, [pos]), byte_t.as_pointer())
+        builder.store(builder.trunc(v, byte_t), ptr, align=1)
+        return context.get_dummy_value()
+
+    return types.void(h0, h1, b0, b1, out, i, o), codegen
+
+
+@intrinsic
+def _pair_sums(typingctx, out, o, src, i, wts, j):
+    """``out[o + c] = src[i + c] * wts[j + c] + src[i + 3 + c] * wts[j + 4 + c]`` for c < 4 (a 3-channel
+    pixel and the next one): one 8-lane int32 product and the sum of its halves (exact integers);
+    reads ``src[i:i + 8]``, bounds not checked."""
+    i32 = types.Array(types.int32, 1, "C")
+    if out != i32 or src != i32 or wts != i32:
+        return None
+
+    def codegen(context, builder, signature, args):
+        out_v, o_v, src_v, i_v, wts_v, j_v = args
+        lane_t = ir.IntType(32)
+        vec8 = ir.VectorType(lane_t, 8)
+        vec4 = ir.VectorType(lane_t, 4)
+        at = signature.args
+        o_i, i_i, j_i = (context.cast(builder, v, t, types.intp)
+                         for v, t in ((o_v, at[1]), (i_v, at[3]), (j_v, at[5])))
+        v = builder.load(_lanes_ptr(context, builder, at[2], src_v, i_i, vec8), align=4)
+        v = builder.shuffle_vector(v, v, ir.Constant(vec8, [0, 1, 2, 3, 3, 4, 5, 6]))
+        w = builder.load(_lanes_ptr(context, builder, at[4], wts_v, j_i, vec8), align=4)
+        p = builder.mul(v, w)
+        lo = builder.shuffle_vector(p, p, ir.Constant(vec4, [0, 1, 2, 3]))
+        hi = builder.shuffle_vector(p, p, ir.Constant(vec4, [4, 5, 6, 7]))
+        builder.store(builder.add(lo, hi), _lanes_ptr(context, builder, at[0], out_v, o_i, vec4), align=4)
+        return context.get_dummy_value()
+
+    return types.void(out, o, src, i, wts, j), codegen
 
 
 @numba.njit(cache=True)
@@ -75,164 +211,251 @@ def _area_table(ssize, dsize, scale_x, area_scale):  # pragma: no cover - numba
 
 
 @numba.njit(cache=True)
-def _padded_table(start, si, alpha, dw, cn):  # pragma: no cover - numba
-    """The area table as K terms per output pixel, (K, dw) element offsets and weights, K the longest
-    run; shorter runs are padded with weight 0 at their last source pixel. ``s + 0 * v`` is exactly
-    ``s`` for these non-negative sums, so the padded sums are the 2.4.2 sums bit for bit, and each of
-    the K passes over the row is uniform enough to vectorise."""
+def _load_row(flat, rowbase, ps, bw, cn, left, sw, buf):  # pragma: no cover - numba
+    """Columns ``clamp(left + x, 0, bw - 1)``, ``x < sw``, of the source row at ``flat[rowbase]`` into
+    ``buf[:sw * cn]``, converted to ``buf``'s dtype (replicate padding, as
+    :func:`~adtrack.cf.sampling.crop_indices`).
+
+    Pixel ``x`` of the row is ``flat[rowbase + x * ps : ... + cn]``; the in-frame run is one stride-1
+    copy when pixels are packed (``ps == cn``), so the conversion vectorises.
+    """
+    x0 = min(max(-left, 0), sw)  # columns left of the frame
+    x1 = max(min(bw - left, sw), x0)  # end of the in-frame columns
+    for x in range(x0):
+        for c in range(cn):
+            buf[x * cn + c] = flat[rowbase + c]
+    if ps == cn:
+        p = rowbase + (left + x0) * cn
+        n = (x1 - x0) * cn
+        src = flat[p:p + n]
+        dst = buf[x0 * cn:x0 * cn + n]
+        for i in range(n):
+            dst[i] = src[i]
+    elif cn == 1:  # a channel of a colour frame
+        p = rowbase + left * ps
+        for x in range(x0, x1):
+            buf[x] = flat[p + x * ps]
+    else:
+        for x in range(x0, x1):
+            p = rowbase + (left + x) * ps
+            for c in range(cn):
+                buf[x * cn + c] = flat[p + c]
+    last = rowbase + (bw - 1) * ps
+    for x in range(x1, sw):
+        for c in range(cn):
+            buf[x * cn + c] = flat[last + c]
+
+
+@numba.njit(cache=True)
+def _element_table(start, si, alpha, dw, cn):  # pragma: no cover - numba
+    """The area table as K terms per output element (pixel times channel): (K, dw * cn) offsets into the
+    float32 source row and weights, K the longest run; shorter runs are padded with weight 0 at their
+    last source pixel. ``s + f * 0`` is exactly ``s`` for these non-negative sums, so padded sums are
+    the 2.4.2 sums bit for bit. ``outs[k - 2, :count[k - 2]]`` lists the elements whose run has more
+    than k terms, for the passes k >= 2 that would mostly add padding."""
+    width = dw * cn
     k_max = 1
     for d in range(dw):
         k_max = max(k_max, start[d + 1] - start[d])
-    idx = np.empty((k_max, dw), dtype=np.int64)
-    wts = np.zeros((k_max, dw), dtype=np.float32)
+    ie = np.empty((k_max, width), dtype=np.uint32)  # unsigned: the gathers skip the wraparound check
+    we = np.zeros((k_max, width), dtype=np.float32)
+    outs = np.empty((max(k_max - 2, 0), width), dtype=np.uint32)
+    count = np.zeros(max(k_max - 2, 0), dtype=np.int64)
     for d in range(dw):
         k0 = start[d]
         n = start[d + 1] - k0
         for k in range(k_max):
             j = k0 + min(k, n - 1)
-            idx[k, d] = si[j] * cn
-            if k < n:
-                wts[k, d] = alpha[j]
-    return idx, wts
+            for c in range(cn):
+                x = d * cn + c
+                ie[k, x] = si[j] * cn + c
+                if k < n:
+                    we[k, x] = alpha[j]
+                    if k >= 2:
+                        outs[k - 2, count[k - 2]] = x
+                        count[k - 2] += 1
+    return ie, we, outs, count
 
 
 @numba.njit(cache=True)
-def _long_runs(start, dw, k_max):  # pragma: no cover - numba
-    """For the passes k >= 2 of :func:`_area_hpass`: ``outs[k - 2, :count[k - 2]]`` are the outputs
-    whose run has more than k terms (the others would only add padding)."""
-    outs = np.empty((max(k_max - 2, 0), dw), dtype=np.int64)
-    count = np.zeros(max(k_max - 2, 0), dtype=np.int64)
-    for k in range(2, k_max):
-        for d in range(dw):
-            if start[d + 1] - start[d] > k:
-                outs[k - 2, count[k - 2]] = d
-                count[k - 2] += 1
-    return outs, count
-
-
-@numba.njit(cache=True)
-def _area_hpass(flat, base, cn, dw, idx, wts, h, outs, count):  # pragma: no cover - numba
-    """One source row's weighted sums per output pixel into ``h``, terms in 2.4.2's order.
+def _area_hsum(f, ie, we, outs, count, dense, h):  # pragma: no cover - numba
+    """One float32 source row's weighted sums per output element into ``h``, terms in 2.4.2's order.
 
     2.4.2 adds the terms into a row buffer that is zero before each source row, in table order;
-    ``0 + t`` is exactly ``t``, so starting from the first term gives the same sums. Passes 0 and 1
-    run over every output (padded); later passes only over the outputs of :func:`_long_runs`, as
-    the skipped padding terms would add exactly 0.
+    ``0 + t`` is exactly ``t``, so starting from the first term gives the same sums. The first two
+    (and, if ``dense``, the third) passes run fused over every element (padded); later passes only
+    over the elements of ``outs``, as the skipped padding terms would add exactly 0.
     """
-    if cn == 3:
-        i0 = idx[0]
-        w0 = wts[0]
-        for d in range(dw):
-            p = base + i0[d]
-            a = w0[d]
-            h[3 * d] = np.float32(flat[p]) * a
-            h[3 * d + 1] = np.float32(flat[p + 1]) * a
-            h[3 * d + 2] = np.float32(flat[p + 2]) * a
-        if idx.shape[0] > 1:
-            ik = idx[1]
-            wk = wts[1]
-            for d in range(dw):
-                p = base + ik[d]
-                a = wk[d]
-                h[3 * d] = h[3 * d] + np.float32(flat[p]) * a
-                h[3 * d + 1] = h[3 * d + 1] + np.float32(flat[p + 1]) * a
-                h[3 * d + 2] = h[3 * d + 2] + np.float32(flat[p + 2]) * a
-        for k in range(2, idx.shape[0]):
-            ik = idx[k]
-            wk = wts[k]
-            ok = outs[k - 2]
-            for j in range(count[k - 2]):
-                d = ok[j]
-                p = base + ik[d]
-                a = wk[d]
-                h[3 * d] = h[3 * d] + np.float32(flat[p]) * a
-                h[3 * d + 1] = h[3 * d + 1] + np.float32(flat[p + 1]) * a
-                h[3 * d + 2] = h[3 * d + 2] + np.float32(flat[p + 2]) * a
-    elif cn == 1:
-        i0 = idx[0]
-        w0 = wts[0]
-        for d in range(dw):
-            h[d] = np.float32(flat[base + i0[d]]) * w0[d]
-        if idx.shape[0] > 1:
-            ik = idx[1]
-            wk = wts[1]
-            for d in range(dw):
-                h[d] = h[d] + np.float32(flat[base + ik[d]]) * wk[d]
-        for k in range(2, idx.shape[0]):
-            ik = idx[k]
-            wk = wts[k]
-            ok = outs[k - 2]
-            for j in range(count[k - 2]):
-                d = ok[j]
-                h[d] = h[d] + np.float32(flat[base + ik[d]]) * wk[d]
+    width = h.size
+    k_max = ie.shape[0]
+    i0 = ie[0]
+    w0 = we[0]
+    if k_max == 1:
+        for x in range(width):
+            h[x] = f[i0[x]] * w0[x]
+        return
+    i1 = ie[1]
+    w1 = we[1]
+    k_done = 2
+    if dense and k_max >= 3:
+        i2 = ie[2]
+        w2 = we[2]
+        for x in range(width):
+            v = f[i0[x]] * w0[x] + f[i1[x]] * w1[x]
+            h[x] = v + f[i2[x]] * w2[x]
+        k_done = 3
     else:
-        for d in range(dw):
-            p = base + idx[0, d]
-            for c in range(cn):
-                h[d * cn + c] = np.float32(flat[p + c]) * wts[0, d]
-        for k in range(1, idx.shape[0]):
-            for d in range(dw):
-                p = base + idx[k, d]
-                for c in range(cn):
-                    h[d * cn + c] = h[d * cn + c] + np.float32(flat[p + c]) * wts[k, d]
+        for x in range(width):
+            h[x] = f[i0[x]] * w0[x] + f[i1[x]] * w1[x]
+    for k in range(k_done, k_max):
+        ik = ie[k]
+        wk = we[k]
+        ok = outs[k - 2]
+        for j in range(count[k - 2]):
+            x = ok[j]
+            h[x] = h[x] + f[ik[x]] * wk[x]
 
 
 @numba.njit(cache=True)
-def _area_kernel(flat, off, rs, sh, sw, cn, out, dh, dw, scale_x, scale_y):  # pragma: no cover - numba
+def _pixel_table(start, si, alpha, dw, cn):  # pragma: no cover - numba
+    """The area table as K terms per output pixel: (dw, K) element offsets of the source pixels and
+    their weights, padded like :func:`_element_table`."""
+    k_max = 1
+    for d in range(dw):
+        k_max = max(k_max, start[d + 1] - start[d])
+    ip = np.empty((dw, k_max), dtype=np.int64)
+    wp = np.zeros((dw, k_max), dtype=np.float32)
+    for d in range(dw):
+        k0 = start[d]
+        n = start[d + 1] - k0
+        for k in range(k_max):
+            ip[d, k] = si[k0 + min(k, n - 1)] * cn
+            if k < n:
+                wp[d, k] = alpha[k0 + k]
+    return ip, wp
+
+
+@numba.njit(cache=True)
+def _area_hsum3(f0, f1, ip, wp, h0, h1):  # pragma: no cover - numba
+    """:func:`_area_hsum` of two 3-channel float32 rows, a pixel's 3 channels (and a 4th, overwritten
+    lane) per vector op; ``f`` and ``h`` have one element of slack past the row."""
+    dw, k = ip.shape
+    if k == 1:
+        for d in range(dw):
+            _pixel_sums2(h0, h1, 3 * d, f0, f1, (ip[d, 0],), (wp[d, 0],))
+    elif k == 2:
+        for d in range(dw):
+            _pixel_sums2(h0, h1, 3 * d, f0, f1, (ip[d, 0], ip[d, 1]), (wp[d, 0], wp[d, 1]))
+    elif k == 3:
+        for d in range(dw):
+            _pixel_sums2(h0, h1, 3 * d, f0, f1, (ip[d, 0], ip[d, 1], ip[d, 2]),
+                         (wp[d, 0], wp[d, 1], wp[d, 2]))
+    else:
+        for d in range(dw):
+            _pixel_sums2(h0, h1, 3 * d, f0, f1, (ip[d, 0], ip[d, 1], ip[d, 2], ip[d, 3]),
+                         (wp[d, 0], wp[d, 1], wp[d, 2], wp[d, 3]))
+
+
+@numba.njit(cache=True)
+def _area_vstep(acc, h, dst, emit, beta):  # pragma: no cover - numba
+    """2.4.2's vertical step for one source row's sums ``h``: accumulate, or emit the output row ``dst``
+    (weight ``1 - beta`` for this row, ``beta`` carried into the next)."""
+    width = acc.size
+    if emit:
+        if abs(beta) < 1e-3:
+            for x in range(width):
+                dst[x] = _round_u8(acc[x] + h[x])
+            acc[:] = np.float32(0.0)
+        else:
+            beta1 = np.float32(1.0) - beta
+            for x in range(width):
+                a = acc[x]
+                v = h[x]
+                dst[x] = _round_u8(a + v * beta1)
+                acc[x] = v * beta
+    else:
+        for x in range(width):
+            acc[x] = acc[x] + h[x]
+
+
+@numba.njit(cache=True)
+def _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, scale_x, scale_y
+                 ):  # pragma: no cover - numba
     """2.4.2 ``resizeArea_<uchar, float>``: one pass over the source rows, float32 sums.
 
-    The (sh, sw, cn) source is ``flat[off + y * rs + x * cn + c]``; ``out`` is the flat (dh, dw, cn)
-    destination.
+    Each source row is converted to float32 once (``float32(u8) * w`` is the same product either
+    way) and reduced, two rows at a time for 3 channels (:func:`_area_hsum3`), else by
+    :func:`_area_hsum`; the rows' sums are then accumulated in order as 2.4.2 does.
     """
     width = dw * cn
     start, si, alpha = _area_table(sw, dw, scale_x, 1.0 / (scale_x * scale_y))
-    idx, wts = _padded_table(start, si, alpha, dw, cn)
-    outs, count = _long_runs(start, dw, idx.shape[0])
-    idx = idx.astype(np.uint64)  # unsigned offsets: no negative-index wraparound on the gathers
-    outs = outs.astype(np.uint64)
-    h = np.empty(width, dtype=np.float32)
+    k_max = 1
+    for d in range(dw):
+        k_max = max(k_max, start[d + 1] - start[d])
+    packed = cn == 3 and k_max <= 4
+    if packed:
+        ip, wp = _pixel_table(start, si, alpha, dw, cn)
+        ie, we, outs, count = _element_table(start[:1], si, alpha, 0, cn)
+    else:
+        ip, wp = _pixel_table(start[:1], si, alpha, 0, cn)
+        ie, we, outs, count = _element_table(start, si, alpha, dw, cn)
+    dense = count.size > 0 and 3 * count[0] > width  # a third pass over most elements: fuse it
+    f0 = np.zeros(sw * cn + 1, dtype=np.float32)  # one element of slack for the 4-lane loads
+    f1 = np.zeros(sw * cn + 1, dtype=np.float32)
+    h0 = np.zeros(width + 1, dtype=np.float32)
+    h1 = np.zeros(width + 1, dtype=np.float32)
     acc = np.zeros(width, dtype=np.float32)
     scale_y_f = np.float32(sh) / np.float32(dh)
     zero = np.float32(0.0)
     cur_dy = 0
-    for sy in range(sh):
-        _area_hpass(flat, np.uint64(off + sy * rs), cn, dw, idx, wts, h, outs, count)
-        edge = np.float32(cur_dy + 1) * scale_y_f
-        if edge <= np.float32(sy + 1) or sy == sh - 1:
-            beta = max(np.float32(sy + 1) - edge, zero)
-            beta1 = np.float32(1.0) - beta
-            if cur_dy < dh:  # 2.4.2 would write past the last row here; nothing is kept of it
-                dst = out[cur_dy * width:(cur_dy + 1) * width]  # a slice and split loops: vectorised
-                if abs(beta) < 1e-3:
-                    for x in range(width):
-                        dst[x] = _round_u8(acc[x] + h[x])
-                    acc[:] = zero
-                else:
-                    for x in range(width):
-                        dst[x] = _round_u8(acc[x] + h[x] * beta1)
-                    for x in range(width):
-                        acc[x] = h[x] * beta
-            cur_dy += 1
+    sy = 0
+    while sy < sh and cur_dy < dh:  # past the last output row 2.4.2 keeps nothing
+        n_rows = 2 if packed and sy + 1 < sh else 1
+        _load_row(flat, min(max(top + sy, 0), bh - 1) * rs, ps, bw, cn, left, sw, f0)
+        if n_rows == 2:
+            _load_row(flat, min(max(top + sy + 1, 0), bh - 1) * rs, ps, bw, cn, left, sw, f1)
+        if packed:
+            _area_hsum3(f0, f1, ip, wp, h0, h1)
         else:
-            for x in range(width):
-                acc[x] = acc[x] + h[x]
+            _area_hsum(f0, ie, we, outs, count, dense, h0[:width])
+        for t in range(n_rows):
+            row = sy + t
+            edge = np.float32(cur_dy + 1) * scale_y_f
+            emit = edge <= np.float32(row + 1) or row == sh - 1
+            if emit and cur_dy >= dh:
+                break
+            beta = max(np.float32(row + 1) - edge, zero)
+            _area_vstep(acc, h0 if t == 0 else h1, out[cur_dy * width:(cur_dy + 1) * width], emit, beta)
+            if emit:
+                cur_dy += 1
+        sy += n_rows
 
 
 @numba.njit(cache=True)
-def _area_fast_kernel(flat, off, rs, cn, out, dh, dw, iscale_x, iscale_y):  # pragma: no cover - numba
+def _area_fast_kernel(flat, rs, ps, bh, bw, cn, top, left, sw, out, dh, dw, iscale_x, iscale_y
+                      ):  # pragma: no cover - numba
     """2.4.2 ``resizeAreaFast_<uchar, int>`` (integer factors): integer block sums times float 1/area."""
     scale = np.float32(1.0) / np.float32(iscale_x * iscale_y)
     width = dw * cn
+    first = np.empty(width, dtype=np.int64)
+    for x in range(width):
+        first[x] = (x // cn) * iscale_x * cn + x % cn
+    s = np.empty(sw * cn, dtype=np.int32)
+    total = np.empty(width, dtype=np.int32)
     for dy in range(dh):
-        base = off + dy * iscale_y * rs
+        total[:] = 0
+        for k in range(iscale_y):
+            row = min(max(top + dy * iscale_y + k, 0), bh - 1)
+            _load_row(flat, row * rs, ps, bw, cn, left, sw, s)
+            for x in range(width):
+                p = first[x]
+                t = 0
+                for j in range(iscale_x):
+                    t += s[p + j * cn]
+                total[x] += t
+        dst = out[dy * width:(dy + 1) * width]
         for x in range(width):
-            p = base + (x // cn) * iscale_x * cn + x % cn
-            total = 0
-            for sy in range(iscale_y):
-                q = p + sy * rs
-                for sx in range(iscale_x):
-                    total += np.int32(flat[q + sx * cn])
-            out[dy * width + x] = _round_u8(np.float32(total) * scale)
+            dst[x] = _round_u8(np.float32(total[x]) * scale)
 
 
 @numba.njit(cache=True)
@@ -269,27 +492,58 @@ def _linear_coeffs(ssize, dsize, scale, inv_scale, area_mode, clamp):  # pragma:
 
 
 @numba.njit(cache=True)
-def _hresize_row(flat, base, cn, xofs, a0, a1, xmax, out):  # pragma: no cover - numba
-    """``HResizeLinear<uchar, int, short>``: exact integer sums of one source row; ``xofs`` holds element
-    offsets (source index times ``cn``, unsigned so the gathers skip the negative-index check)."""
+def _linear_elements(xofs, a0, a1, xmax, cn):  # pragma: no cover - numba
+    """Per output element: offsets of the two source values in the int32 row and their weights. Past
+    ``xmax`` 2.4.2 takes ``S[xofs] * 2048``, here the same integer as ``S * 2048 + S * 0``."""
     dw = xofs.size
-    if cn == 3:
-        for dx in range(xmax):
-            p = base + xofs[dx]
-            w0 = a0[dx]
-            w1 = a1[dx]
-            out[3 * dx] = np.int32(flat[p]) * w0 + np.int32(flat[p + 3]) * w1
-            out[3 * dx + 1] = np.int32(flat[p + 1]) * w0 + np.int32(flat[p + 4]) * w1
-            out[3 * dx + 2] = np.int32(flat[p + 2]) * w0 + np.int32(flat[p + 5]) * w1
-    else:
-        for dx in range(xmax):
-            p = base + xofs[dx]
-            for c in range(cn):
-                out[dx * cn + c] = np.int32(flat[p + c]) * a0[dx] + np.int32(flat[p + cn + c]) * a1[dx]
-    for dx in range(xmax, dw):
-        p = base + xofs[dx]
+    width = dw * cn
+    i0 = np.empty(width, dtype=np.uint32)
+    i1 = np.empty(width, dtype=np.uint32)
+    w0 = np.empty(width, dtype=np.int32)
+    w1 = np.empty(width, dtype=np.int32)
+    for dx in range(dw):
         for c in range(cn):
-            out[dx * cn + c] = np.int32(flat[p + c]) * _COEF_SCALE
+            x = dx * cn + c
+            i0[x] = xofs[dx] * cn + c
+            if dx < xmax:
+                i1[x] = i0[x] + cn
+                w0[x] = a0[dx]
+                w1[x] = a1[dx]
+            else:
+                i1[x] = i0[x]
+                w0[x] = _COEF_SCALE
+                w1[x] = 0
+    return i0, i1, w0, w1
+
+
+@numba.njit(cache=True)
+def _linear_pixels(i0, w0, w1, cn):  # pragma: no cover - numba
+    """For 3-channel rows: each output pixel's first source offset and its 8 lane weights (w0 for the
+    pixel's channels and the 4th lane, w1 for the next source pixel's)."""
+    dw = i0.size // cn
+    offs = np.empty(dw, dtype=np.int64)
+    lanes = np.empty(8 * dw, dtype=np.int32)
+    for d in range(dw):
+        offs[d] = i0[d * cn]
+        for c in range(4):
+            lanes[8 * d + c] = w0[d * cn]
+            lanes[8 * d + 4 + c] = w1[d * cn]
+    return offs, lanes
+
+
+@numba.njit(cache=True)
+def _hresize_row(s, i0, i1, w0, w1, out):  # pragma: no cover - numba
+    """``HResizeLinear<uchar, int, short>``: exact integer sums of one int32 source row."""
+    for x in range(i0.size):
+        out[x] = s[i0[x]] * w0[x] + s[i1[x]] * w1[x]
+
+
+@numba.njit(cache=True)
+def _hresize_row3(s, offs, lanes, out):  # pragma: no cover - numba
+    """:func:`_hresize_row` of a 3-channel row, a pixel per 8-lane op (:func:`_pair_sums`; ``s`` with 7
+    elements of slack, ``out`` with 1; past ``xmax`` the second pixel has weight 0)."""
+    for d in range(offs.size):
+        _pair_sums(out, 3 * d, s, offs[d], lanes, 8 * d)
 
 
 @numba.njit(cache=True)
@@ -307,8 +561,11 @@ def _vresize_row(h0, h1, b0, b1, out, o):  # pragma: no cover - numba
     x = (width // 16) * 16
     while x <= width - 4:
         x += 4
-    dst = out[o:o + width]  # a slice: the loop vectorises
-    for i in range(x):  # no saturation can occur: h >> 4 <= 32640 and the weights are <= 2048
+    dst = out[o:o + width]
+    x8 = x - x % 8
+    for i in range(0, x8, 8):
+        _vresize8(h0, h1, b0, b1, out, i, o)
+    for i in range(x8, x):  # no saturation can occur: h >> 4 <= 32640 and the weights are <= 2048
         v = (((h0[i] >> 4) * b0) >> 16) + (((h1[i] >> 4) * b1) >> 16)
         dst[i] = np.uint8(min((v + 2) >> 2, 255))
     for i in range(x, width):
@@ -317,75 +574,100 @@ def _vresize_row(h0, h1, b0, b1, out, o):  # pragma: no cover - numba
 
 
 @numba.njit(cache=True)
-def _linear_kernel(flat, off, rs, sh, sw, cn, out, dh, dw, area_mode):  # pragma: no cover - numba
+def _linear_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, area_mode
+                   ):  # pragma: no cover - numba
     """2.4.2 ``resizeGeneric_`` with the uint8 bilinear (or area-mode bilinear) coefficients."""
     inv_x = dw / sw  # cv::resize's inv_scale and scale = 1 / inv_scale, both kept as it computes them
     inv_y = dh / sh
     xofs, a0, a1, xmax = _linear_coeffs(sw, dw, 1.0 / inv_x, inv_x, area_mode, True)
-    xofs = (xofs * cn).astype(np.uint64)
+    i0, i1, w0, w1 = _linear_elements(xofs, a0, a1, xmax, cn)
+    offs, lanes = _linear_pixels(i0, w0, w1, cn)
     yofs, b0, b1, _ = _linear_coeffs(sh, dh, 1.0 / inv_y, inv_y, area_mode, False)
     width = dw * cn
-    rows = np.empty((2, width), dtype=np.int32)
+    s = np.zeros(sw * cn + 8, dtype=np.int32)  # slack for the 8-lane loads
+    row0 = np.zeros(width + 1, dtype=np.int32)  # the sums of source rows have0 and have1
+    row1 = np.zeros(width + 1, dtype=np.int32)
     have0 = -1
     have1 = -1
     for dy in range(dh):
         r0 = min(max(yofs[dy], 0), sh - 1)
         r1 = min(max(yofs[dy] + 1, 0), sh - 1)
         if have0 != r0:
-            if have1 == r0:
-                rows[0, :] = rows[1, :]
+            if have1 == r0:  # the next output row moved down one source row: swap, no copy
+                row0, row1 = row1, row0
+                have0, have1 = have1, have0
             else:
-                _hresize_row(flat, np.uint64(off + r0 * rs), cn, xofs, a0, a1, xmax, rows[0])
-            have0 = r0
+                _load_row(flat, min(max(top + r0, 0), bh - 1) * rs, ps, bw, cn, left, sw, s)
+                if cn == 3:
+                    _hresize_row3(s, offs, lanes, row0)
+                else:
+                    _hresize_row(s, i0, i1, w0, w1, row0)
+                have0 = r0
         if have1 != r1:
             if r1 == r0:
-                rows[1, :] = rows[0, :]
+                row1[:] = row0
             else:
-                _hresize_row(flat, np.uint64(off + r1 * rs), cn, xofs, a0, a1, xmax, rows[1])
+                _load_row(flat, min(max(top + r1, 0), bh - 1) * rs, ps, bw, cn, left, sw, s)
+                if cn == 3:
+                    _hresize_row3(s, offs, lanes, row1)
+                else:
+                    _hresize_row(s, i0, i1, w0, w1, row1)
             have1 = r1
-        _vresize_row(rows[0], rows[1], b0[dy], b1[dy], out, dy * width)
+        _vresize_row(row0[:width], row1[:width], b0[dy], b1[dy], out, dy * width)
 
 
 @numba.njit(cache=True)
-def _resize_flat(flat, off, rs, sh, sw, cn, out, dh, dw, area):  # pragma: no cover - numba
-    """2.4.2 ``cv::resize`` dispatch for one (sh, sw, cn) image in ``flat`` into the flat ``out``."""
+def _resize_crop(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, area):  # pragma: no cover - numba
+    """2.4.2 ``cv::resize`` of the (sh, sw) crop at (top, left) of the (bh, bw, cn) source into the flat
+    (dh, dw, cn) ``out``. Source element (y, x, c) is ``flat[y * rs + x * ps + c]``; crop rows and
+    columns outside the source are clamped to it (replicate padding). An unchanged size is a copy,
+    as every 2.4.2 path gives then."""
+    if sh == dh and sw == dw:
+        width = dw * cn
+        for sy in range(sh):
+            row = min(max(top + sy, 0), bh - 1)
+            _load_row(flat, row * rs, ps, bw, cn, left, sw, out[sy * width:(sy + 1) * width])
+        return
     scale_x = 1.0 / (dw / sw)
     scale_y = 1.0 / (dh / sh)
     if area and scale_x >= 1 and scale_y >= 1:
         ix = int(np.rint(scale_x))
         iy = int(np.rint(scale_y))
         if abs(scale_x - ix) < _DBL_EPS and abs(scale_y - iy) < _DBL_EPS:
-            _area_fast_kernel(flat, off, rs, cn, out, dh, dw, ix, iy)
+            _area_fast_kernel(flat, rs, ps, bh, bw, cn, top, left, sw, out, dh, dw, ix, iy)
         else:
-            _area_kernel(flat, off, rs, sh, sw, cn, out, dh, dw, scale_x, scale_y)
+            _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, scale_x, scale_y)
     else:
-        _linear_kernel(flat, off, rs, sh, sw, cn, out, dh, dw, area)
+        _linear_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, area)
 
 
 @numba.njit(cache=True)
-def _resize_many(base, tops, lefts, sizes, area, todo, out):  # pragma: no cover - numba
-    """:func:`_resize_flat` of the crops ``base[top:top+h, left:left+w]`` marked in ``todo`` into
-    ``out[i]`` ((n, dh, dw, cn) uint8, C-contiguous)."""
-    bh, bw, cn = base.shape
-    flat = np.ascontiguousarray(base).reshape(-1)
-    rs = bw * cn
+def _resize_many(flat, rs, ps, bh, bw, cn, tops, lefts, sizes, area, todo, out):  # pragma: no cover - numba
+    """:func:`_resize_crop` of the crops marked in ``todo`` into ``out[i]`` ((n, dh, dw, cn) uint8,
+    C-contiguous)."""
     dh, dw = out.shape[1], out.shape[2]
     for i in range(out.shape[0]):
         if todo[i]:
-            _resize_flat(flat, tops[i] * rs + lefts[i] * cn, rs, sizes[i, 0], sizes[i, 1], cn,
+            _resize_crop(flat, rs, ps, bh, bw, cn, tops[i], lefts[i], sizes[i, 0], sizes[i, 1],
                          out[i].reshape(-1), dh, dw, area[i])
 
 
-def _flat_view(img: np.ndarray) -> tuple[np.ndarray, int]:
-    """A flat stride-1 uint8 view of an (H, W, C) image's rows and its row stride in elements;
-    crops of C-contiguous frames are viewed in place, anything else is copied."""
+def _flat_source(img: np.ndarray) -> tuple[np.ndarray, int, int]:
+    """A flat stride-1 read-only uint8 view of an (H, W, C) image with its row and pixel strides in
+    elements: C-contiguous images, their crops and channel slices are viewed in place, anything else
+    is copied. Always read-only, so that the kernels are compiled for one source type only."""
     sh, sw, cn = img.shape
-    if img.strides[2] == 1 and img.strides[1] == cn and img.strides[0] >= sw * cn:
-        rs = img.strides[0]
-        flat = np.lib.stride_tricks.as_strided(img, shape=((sh - 1) * rs + sw * cn,), strides=(1,),
-                                               writeable=False)
-        return flat, rs
-    return np.ascontiguousarray(img).reshape(-1), sw * cn
+    if img.flags.c_contiguous:
+        flat, rs, ps = img.reshape(-1), sw * cn, cn
+    else:
+        rs, ps, cs = img.strides
+        if rs > 0 and ps > 0 and (cs == 1 or cn == 1):
+            flat = np.lib.stride_tricks.as_strided(img, shape=((sh - 1) * rs + (sw - 1) * ps + cn,),
+                                                   strides=(1,), writeable=False)
+            return flat, rs, ps
+        flat, rs, ps = np.ascontiguousarray(img).reshape(-1), sw * cn, cn
+    flat.flags.writeable = False  # a view: the image itself stays writeable
+    return flat, rs, ps
 
 
 def resize_cv24(src: np.ndarray, out_size_hw: Sequence[int], area: bool, out: np.ndarray | None = None
@@ -396,27 +678,71 @@ def resize_cv24(src: np.ndarray, out_size_hw: Sequence[int], area: bool, out: np
     given, is a C-contiguous uint8 array of the result's shape to write into.
     """
     if src.dtype != np.uint8 or src.ndim not in (2, 3) or (src.ndim == 3 and not 1 <= src.shape[2] <= 4):
-        raise ValueError(f"resize_cv24 takes HxW or HxWxC (C <= 4) uint8 images, got {src.dtype} {src.shape}")
+        raise BadFrameError(f"resize_cv24 takes HxW or HxWxC (C <= 4) uint8 images, got {src.dtype} "
+                            f"{src.shape}")
     squeeze = src.ndim == 2
     img = src[:, :, None] if squeeze else src
     sh, sw, cn = img.shape
     dh, dw = int(out_size_hw[0]), int(out_size_hw[1])
     if dh < 1 or dw < 1 or sh < 1 or sw < 1:
-        raise ValueError(f"resize_cv24 cannot resize {sh}x{sw} to {dh}x{dw}")
+        raise BadFrameError(f"resize_cv24 cannot resize {sh}x{sw} to {dh}x{dw}")
     shape = (dh, dw) if squeeze else (dh, dw, cn)
     if out is None:
         out = np.empty(shape, dtype=np.uint8)
     elif out.shape != shape or out.dtype != np.uint8 or not out.flags.c_contiguous:
-        raise ValueError(f"resize_cv24 out must be C-contiguous uint8 {shape}, got {out.dtype} {out.shape}")
-    flat, rs = _flat_view(img)
-    _resize_flat(flat, 0, rs, sh, sw, cn, out.reshape(-1), dh, dw, area)
+        raise BadFrameError(f"resize_cv24 out must be C-contiguous uint8 {shape}, got {out.dtype} "
+                            f"{out.shape}")
+    flat, rs, ps = _flat_source(img)
+    _resize_crop(flat, rs, ps, sh, sw, cn, 0, 0, sh, sw, out.reshape(-1), dh, dw, area)
+    return out
+
+
+def resize_cv24_crop(base: np.ndarray, top: int, left: int, size_hw: Sequence[int],
+                     out_size_hw: Sequence[int], area: bool, out: np.ndarray | None = None) -> np.ndarray:
+    """:func:`resize_cv24` of the crop ``base[top:top+h, left:left+w]`` (``size_hw`` = (h, w)) whose rows
+    and columns outside ``base`` are clamped to it (replicate padding, as
+    :func:`~adtrack.cf.sampling.crop`), without copying the crop; a crop of the output size is copied.
+
+    ``base`` is (H, W, C) uint8 with C <= 4; the result is a new (or the given C-contiguous) (h', w', C)
+    uint8 array, ``out_size_hw`` = (h', w').
+    """
+    if base.dtype != np.uint8 or base.ndim != 3 or not 1 <= base.shape[2] <= 4:
+        raise BadFrameError(f"resize_cv24_crop takes HxWxC (C <= 4) uint8 images, got {base.dtype} "
+                            f"{base.shape}")
+    h, w = int(size_hw[0]), int(size_hw[1])
+    dh, dw = int(out_size_hw[0]), int(out_size_hw[1])
+    if min(h, w, dh, dw, base.shape[0], base.shape[1]) < 1:
+        raise BadFrameError(f"resize_cv24_crop cannot resize {h}x{w} of {base.shape[:2]} to {dh}x{dw}")
+    shape = (dh, dw, base.shape[2])
+    if out is None:
+        out = np.empty(shape, dtype=np.uint8)
+    elif out.shape != shape or out.dtype != np.uint8 or not out.flags.c_contiguous:
+        raise BadFrameError(f"resize_cv24_crop out must be C-contiguous uint8 {shape}, got {out.dtype} "
+                            f"{out.shape}")
+    flat, rs, ps = _flat_source(base)
+    _resize_crop(flat, rs, ps, base.shape[0], base.shape[1], base.shape[2], int(top), int(left), h, w,
+                 out.reshape(-1), dh, dw, bool(area))
     return out
 
 
 def resize_cv24_many(base: np.ndarray, tops: np.ndarray, lefts: np.ndarray, sizes: np.ndarray,
                      area: np.ndarray, todo: np.ndarray, out: np.ndarray) -> None:
     """:func:`resize_cv24` of the crops ``base[tops[i]:tops[i]+sizes[i,0], lefts[i]:lefts[i]+sizes[i,1]]``
-    with ``area[i]`` into ``out[i]`` for every ``todo[i]``, in one compiled call. The crops must lie
-    inside ``base`` ((H, W, C) uint8); ``out`` is C-contiguous (n, h, w, C) uint8."""
-    _resize_many(base, tops.astype(np.int64), lefts.astype(np.int64), sizes.astype(np.int64),
-                 area.astype(np.bool_), todo.astype(np.bool_), out)
+    with ``area[i]`` into ``out[i]`` for every ``todo[i]``, in one compiled call.
+
+    ``base`` is (H, W, C) uint8, ``out`` C-contiguous (n, h, w, C) uint8. Crops may reach past ``base``:
+    their rows and columns are clamped to it (replicate padding, as :func:`~adtrack.cf.sampling.crop`),
+    and a crop of the output size is copied.
+    """
+    bh, bw, cn = base.shape
+    if out.ndim != 4 or out.shape[3] != cn or out.dtype != np.uint8 or not out.flags.c_contiguous:
+        raise BadFrameError(f"resize_cv24_many out must be C-contiguous uint8 (n, h, w, {cn}), got "
+                         f"{out.dtype} {out.shape}")
+    sizes = np.asarray(sizes, dtype=np.int64)
+    if (sizes[np.asarray(todo, dtype=np.bool_)] < 1).any():
+        raise BadFrameError("resize_cv24_many crop sizes must be >= 1")
+    flat, rs, ps = _flat_source(base)
+    tops = np.asarray(tops, dtype=np.int64)
+    lefts = np.asarray(lefts, dtype=np.int64)
+    _resize_many(flat, rs, ps, bh, bw, cn, tops, lefts, sizes, np.asarray(area, dtype=np.bool_),
+                 np.asarray(todo, dtype=np.bool_), out)

@@ -15,7 +15,7 @@ import cv2
 import numba
 import numpy as np
 
-from .resize_cv24 import resize_cv24
+from .resize_cv24 import resize_cv24, resize_cv24_crop
 
 
 def crop_indices(center: float, size: int, limit: int) -> np.ndarray:
@@ -94,8 +94,19 @@ def extract_patch(
     ``crop_size_hw`` is the integer crop size in image pixels (callers pass MATLAB's
     ``round(sz * scale)``); ``out_size_hw`` is the resampled size, or None for no resize. The
     result has the dtype of ``image`` (uint8 frames give uint8 patches, as in MATLAB). ``fast`` and
-    ``backend`` are passed to :func:`mex_resize`.
+    ``backend`` are passed to :func:`mex_resize`; ``fast`` with ``"opencv24"`` resamples uint8 frames
+    in one compiled call that replicates the border itself (:func:`resize_cv24_crop`, the same
+    values as cropping first).
     """
+    if fast and backend == "opencv24" and out_size_hw is not None and image.dtype == np.uint8 \
+            and image.ndim == 3 and image.shape[2] <= 4:
+        h, w = int(crop_size_hw[0]), int(crop_size_hw[1])
+        h = 2 if h < 1 else h
+        w = 2 if w < 1 else w
+        top = math.floor(center_yx[0]) - h // 2
+        left = math.floor(center_yx[1]) - w // 2
+        out_w = int(out_size_hw[1])
+        return resize_cv24_crop(image, top, left, (h, w), out_size_hw, area=out_w <= h)
     patch = crop(image, center_yx, crop_size_hw)
     if out_size_hw is None:
         return np.ascontiguousarray(patch)

@@ -178,20 +178,19 @@ class BACF(Tracker):
     def _fast_features(self, image: np.ndarray, scales: tuple[float, ...] | np.ndarray) -> np.ndarray:
         """Windowed fHOG of the patches at ``scales`` (absolute), batched: (len(scales), H, W, C)."""
         c = self.config
-        out_sz = self.sz.astype(int)
         n = len(scales)
         patches = self._patches[:n]
         sizes = _mround(self.sz[None, :] * np.asarray(scales, dtype=np.float64)[:, None]).astype(np.int64)
         sizes[sizes < 1] = 2  # get_pixels
-        tops = math.floor(self.pos[0]) - sizes[:, 0] // 2
-        lefts = math.floor(self.pos[1]) - sizes[:, 1] // 2
-        batch = (c.resize == "opencv24") & (tops >= 0) & (lefts >= 0) & \
-            (tops + sizes[:, 0] <= image.shape[0]) & (lefts + sizes[:, 1] <= image.shape[1]) & \
-            ((sizes[:, 0] != out_sz[0]) | (sizes[:, 1] != out_sz[1]))
-        for s in np.nonzero(~batch)[0]:
-            patches[s] = extract_patch(image, self.pos, sizes[s], out_sz, fast=True, backend=c.resize)
-        if batch.any():  # the resamplings of crops inside the frame in one compiled call
-            resize_cv24_many(image, tops, lefts, sizes, out_sz[1] <= sizes[:, 0], batch, patches)
+        if c.resize == "opencv24":  # all crops (borders replicated, unresized ones copied): one compiled call
+            tops = math.floor(self.pos[0]) - sizes[:, 0] // 2
+            lefts = math.floor(self.pos[1]) - sizes[:, 1] // 2
+            area = patches.shape[2] <= sizes[:, 0]  # mexResize 'auto': new width <= old height
+            resize_cv24_many(image, tops, lefts, sizes, area, np.ones(n, np.bool_), patches)
+        else:
+            out_sz = self.sz.astype(int)
+            for s in range(n):
+                patches[s] = extract_patch(image, self.pos, sizes[s], out_sz, fast=True, backend=c.resize)
         h, w = self.use_sz
         if self._feat.shape[1:3] == (h, w):  # the window product inside the compiled call
             return fhog_stack(patches, self.cell, c.hog_orients, c.hog_clip, out=self._feat[:n],
