@@ -209,9 +209,11 @@ def test_many_replicates_crops_past_the_border(cn: int) -> None:
 
 
 @pytest.mark.parametrize(("shape_in", "shape_out"),
-                         [((61, 83), (20, 24)), ((90, 70), (25, 19)), ((40, 40), (40, 37))])
+                         [((61, 83), (20, 24)), ((90, 70), (25, 19)), ((40, 40), (40, 37)),
+                          ((300, 290), (37, 41)), ((190, 270), (27, 20)), ((131, 47), (12, 11))])
 def test_area_long_runs_and_unit_axis(shape_in: tuple, shape_out: tuple) -> None:
-    # factors above 3 (runs of 5 source pixels: the general path) and an axis kept at scale 1
+    # factors above 3 (runs of 5 to 14 source pixels: the packed path in chunks of 4 terms, and the
+    # general path for 1 channel) and an axis kept at scale 1
     rng = np.random.default_rng(sum(shape_out))
     for cn in (3, 1):
         img = _image(rng, *shape_in, cn)

@@ -46,7 +46,7 @@ def _lanes_ptr(context, builder, aryty, ary, idx, vec_t):
     return builder.bitcast(builder.gep(data, [idx]), vec_t.as_pointer())
 
 
-def _pixel_sums_codegen(n_rows):
+def _pixel_sums_codegen(n_rows, accumulate=False):
     """Codegen of :func:`_pixel_sums2` for ``n_rows`` rows sharing the table values: 4 lanes at a time,
     ``((s[o0] * w0 + s[o1] * w1) + s[o2] * w2) + ...`` per lane with plain IEEE multiplies and adds
     (no contraction), i.e. exactly the scalar expression of every lane."""
@@ -59,7 +59,12 @@ def _pixel_sums_codegen(n_rows):
         vec_t = ir.VectorType(ir.FloatType(), 4)
         zero32 = ir.Constant(ir.IntType(32), 0)
         bcast = ir.Constant(ir.VectorType(ir.IntType(32), 4), [0, 0, 0, 0])
-        sums = [None] * n_rows
+        do = context.cast(builder, args[n_rows], argtys[n_rows], types.intp)
+        if accumulate:  # continue the sums stored in dst (a float32 store and load are exact)
+            sums = [builder.load(_lanes_ptr(context, builder, argtys[r], dsts[r], do, vec_t), align=4)
+                    for r in range(n_rows)]
+        else:
+            sums = [None] * n_rows
         for k in range(len(offs_t)):
             o = context.cast(builder, builder.extract_value(offs, k), offs_t.dtype, types.intp)
             w = context.cast(builder, builder.extract_value(wts, k), wts_t.dtype, types.float32)
@@ -70,7 +75,6 @@ def _pixel_sums_codegen(n_rows):
                 v = builder.load(ptr, align=4)
                 t = builder.fmul(v, wv)
                 sums[r] = t if sums[r] is None else builder.fadd(sums[r], t)
-        do = context.cast(builder, args[n_rows], argtys[n_rows], types.intp)
         for r in range(n_rows):
             builder.store(sums[r], _lanes_ptr(context, builder, argtys[r], dsts[r], do, vec_t), align=4)
         return context.get_dummy_value()
@@ -97,6 +101,14 @@ def _pixel_sums2(typingctx, dst0, dst1, dst_off, src0, src1, offs, wts):
     if not _pixel_sums_types((dst0, dst1), dst_off, (src0, src1), offs, wts):
         return None
     return types.void(dst0, dst1, dst_off, src0, src1, offs, wts), _pixel_sums_codegen(2)
+
+
+@intrinsic
+def _pixel_sums2_more(typingctx, dst0, dst1, dst_off, src0, src1, offs, wts):
+    """:func:`_pixel_sums2` continuing the sums already in ``dst`` (the next terms of longer runs)."""
+    if not _pixel_sums_types((dst0, dst1), dst_off, (src0, src1), offs, wts):
+        return None
+    return types.void(dst0, dst1, dst_off, src0, src1, offs, wts), _pixel_sums_codegen(2, True)
 
 
 @intrinsic
@@ -350,10 +362,28 @@ def _area_hsum3(f0, f1, ip, wp, h0, h1):  # pragma: no cover - numba
         for d in range(dw):
             _pixel_sums2(h0, h1, 3 * d, f0, f1, (ip[d, 0], ip[d, 1], ip[d, 2]),
                          (wp[d, 0], wp[d, 1], wp[d, 2]))
-    else:
+    elif k == 4:
         for d in range(dw):
             _pixel_sums2(h0, h1, 3 * d, f0, f1, (ip[d, 0], ip[d, 1], ip[d, 2], ip[d, 3]),
                          (wp[d, 0], wp[d, 1], wp[d, 2], wp[d, 3]))
+    else:  # long runs (decimation by more than ~3): 4 terms at a time, then the rest, pixel by pixel
+        for d in range(dw):
+            o = 3 * d
+            _pixel_sums2(h0, h1, o, f0, f1, (ip[d, 0], ip[d, 1], ip[d, 2], ip[d, 3]),
+                         (wp[d, 0], wp[d, 1], wp[d, 2], wp[d, 3]))
+            j = 4
+            while j + 4 <= k:
+                _pixel_sums2_more(h0, h1, o, f0, f1, (ip[d, j], ip[d, j + 1], ip[d, j + 2], ip[d, j + 3]),
+                                  (wp[d, j], wp[d, j + 1], wp[d, j + 2], wp[d, j + 3]))
+                j += 4
+            r = k - j
+            if r == 3:
+                _pixel_sums2_more(h0, h1, o, f0, f1, (ip[d, j], ip[d, j + 1], ip[d, j + 2]),
+                                  (wp[d, j], wp[d, j + 1], wp[d, j + 2]))
+            elif r == 2:
+                _pixel_sums2_more(h0, h1, o, f0, f1, (ip[d, j], ip[d, j + 1]), (wp[d, j], wp[d, j + 1]))
+            elif r == 1:
+                _pixel_sums2_more(h0, h1, o, f0, f1, (ip[d, j],), (wp[d, j],))
 
 
 @numba.njit(cache=True)
@@ -392,7 +422,7 @@ def _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, scale
     k_max = 1
     for d in range(dw):
         k_max = max(k_max, start[d + 1] - start[d])
-    packed = cn == 3 and k_max <= 4
+    packed = cn == 3
     if packed:
         ip, wp = _pixel_table(start, si, alpha, dw, cn)
         ie, we, outs, count = _element_table(start[:1], si, alpha, 0, cn)

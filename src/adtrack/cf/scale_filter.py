@@ -144,11 +144,14 @@ class ScaleFilter:
         resized = mex_resize(patch, self.scale_model_sz, self.config.fast, self.config.resize)
         return np.asarray(self.features(resized), dtype=np.float32).reshape(-1)
 
-    def _batched_sample(self, base: np.ndarray, factors: np.ndarray) -> np.ndarray:
+    def _batched_sample(self, base: np.ndarray, factors: np.ndarray,
+                        centre: tuple[int, int] | None = None) -> np.ndarray:
         """All scale columns at once: every crop resized into one uint8 stack, one fHOG call.
 
-        The generic area decimations (most shrinking scales) run in one compiled call
-        (:func:`~adtrack.cf.sampling.resize_area_uint8`'s kernel); the other scales use mex_resize.
+        ``centre`` is the crops' centre in ``base`` (default: base's own, ``floor(size/2)``). With the
+        OpenCV 2.4.2 port every crop is resampled in one compiled call that clamps rows and columns
+        past ``base`` (replicate padding), so ``base`` may be the whole frame; with cv2 the generic
+        area decimations run in one compiled call and the other scales use mex_resize.
         """
         stack = self._stack
         assert stack is not None
@@ -156,23 +159,18 @@ class ScaleFilter:
             stack = np.empty(stack.shape[:3] + (base.shape[2],), np.uint8)
         mh, mw = stack.shape[1], stack.shape[2]
         n = len(factors)
-        cy, cx = base.shape[0] // 2, base.shape[1] // 2
+        cy, cx = centre if centre is not None else (base.shape[0] // 2, base.shape[1] // 2)
         sizes = np.floor(self.base_target_sz[None, :] * factors[:, None]).astype(np.int64)
         sizes[sizes < 1] = 2  # get_pixels
         tops = cy - sizes[:, 0] // 2
         lefts = cx - sizes[:, 1] // 2
-        inside = (tops >= 0) & (lefts >= 0) & (tops + sizes[:, 0] <= base.shape[0]) & \
-            (lefts + sizes[:, 1] <= base.shape[1])
-        same = (sizes[:, 0] == mh) & (sizes[:, 1] == mw)
         area = mw <= sizes[:, 0]  # mexResize 'auto' picks INTER_AREA
-        if self.config.resize == "opencv24":  # every in-frame crop that needs resampling: one batched call
-            todo = inside & ~same
-            for s in np.flatnonzero(~todo):
-                resized = mex_resize(crop(base, (cy, cx), sizes[s]), (mh, mw), True, self.config.resize)
-                stack[s] = resized.reshape(stack.shape[1:])
-            if todo.any():
-                resize_cv24_many(base, tops, lefts, sizes, area, todo, stack)
+        if self.config.resize == "opencv24":
+            resize_cv24_many(base, tops, lefts, sizes, area, np.ones(n, np.bool_), stack)
         else:
+            inside = (tops >= 0) & (lefts >= 0) & (tops + sizes[:, 0] <= base.shape[0]) & \
+                (lefts + sizes[:, 1] <= base.shape[1])
+            same = (sizes[:, 0] == mh) & (sizes[:, 1] == mw)
             scales = np.empty((n, 2))
             todo = np.zeros(n, dtype=np.bool_)
             for s in range(n):
@@ -193,6 +191,14 @@ class ScaleFilter:
         """``crop_scale_sample``: the (D, num_scales) windowed sample at ``pos`` and ``current_scale``."""
         factors = current_scale * self.scale_factors
         max_sz = np.floor(self.base_target_sz * factors.max()).astype(int)
+        if self._batched and self.preprocess is None and self.config.resize == "opencv24" and \
+                image.dtype == np.uint8 and image.ndim == 3:
+            # crops of the frame itself: the same pixels as crops of the clamped base crop, no copy
+            h, w = (2 if v < 1 else int(v) for v in max_sz)
+            if h < 2 or w < 2 or _constant_indices(image, pos, max_sz):
+                return self._zero_sample()
+            top, left = math.floor(pos[0]) - h // 2, math.floor(pos[1]) - w // 2
+            return self._batched_sample(image, factors, (top + h // 2, left + w // 2))
         base = crop(image, pos, max_sz)
         if base.shape[0] < 2 or base.shape[1] < 2 or _constant_indices(image, pos, max_sz):
             return self._zero_sample()
