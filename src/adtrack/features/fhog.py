@@ -344,13 +344,18 @@ def _grad_mag(planar, obins, approx, bm2, bgx, bgy, mag, ori, rows, irow, s_inv2
 def _grad_hist(mag, ori, hist, h, w, bin_size, n_orients):
     """Histograms with softBin = -1 (nearest orientation, bilinear space); flat index o*nb + x*hb + y.
     ``mag`` and ``ori`` (H, W) are the weights and orientation bins of :func:`_grad_mag`; pixels are
-    visited column by column as in the MEX, so every bin sums its terms in the MEX's order."""
+    visited column by column as in the MEX, so every bin sums its terms in the MEX's order (unsigned
+    flat offsets: no negative-index checks)."""
     hb = h // bin_size
     wb = w // bin_size
     h0 = hb * bin_size
     w0 = wb * bin_size
     nb = wb * hb
     unb = np.uint64(nb)
+    uhb = np.uint64(hb)
+    uw = np.uint64(w)
+    mflat = mag.reshape(-1)
+    oflat = ori.reshape(-1)
     s = np.float32(bin_size)
     s_inv = _ONE / s
     init = (_ZERO + _HALF) * s_inv - _HALF
@@ -364,6 +369,7 @@ def _grad_hist(mag, ori, hist, h, w, bin_size, n_orients):
         xb = xb + s_inv
         yb = init
         y = 0
+        p = np.uint64(x)
         # leading rows: no top bin
         while y < half_bin:
             yb0 = -1
@@ -373,13 +379,14 @@ def _grad_hist(mag, ori, hist, h, w, bin_size, n_orients):
             xyd = xd * yd
             ms1 = yd - xyd
             ms3 = xyd
-            mv = mag[y, x]
-            k = np.uint64(base + 1) + np.uint64(ori[y, x]) * unb  # unsigned: no negative-index check
+            mv = mflat[p]
+            k = np.uint64(base + 1) + np.uint64(oflat[p]) * unb
             if has_lf:
                 hist[k] += ms1 * mv
             if has_rt:
-                hist[k + np.uint64(hb)] += ms3 * mv
+                hist[k + uhb] += ms3 * mv
             y += 1
+            p += uw
         # main rows: top and bottom bins
         while True:
             yb0 = int(yb)
@@ -393,16 +400,17 @@ def _grad_hist(mag, ori, hist, h, w, bin_size, n_orients):
             ms1 = yd - xyd
             ms2 = xd - xyd
             ms3 = xyd
-            mv = mag[y, x]
-            k = np.uint64(base) + np.uint64(ori[y, x]) * unb
+            mv = mflat[p]
+            k = np.uint64(base) + np.uint64(oflat[p]) * unb
             if has_lf:
                 hist[k] += ms0 * mv
                 hist[k + np.uint64(1)] += ms1 * mv
             if has_rt:
-                kr = k + np.uint64(hb)
+                kr = k + uhb
                 hist[kr] += ms2 * mv
                 hist[kr + np.uint64(1)] += ms3 * mv
             y += 1
+            p += uw
         # final rows: no bottom bin
         while y < h0:
             yb0 = int(yb)
@@ -412,13 +420,14 @@ def _grad_hist(mag, ori, hist, h, w, bin_size, n_orients):
             xyd = xd * yd
             ms0 = _ONE - xd - yd + xyd
             ms2 = xd - xyd
-            mv = mag[y, x]
-            k = np.uint64(base) + np.uint64(ori[y, x]) * unb
+            mv = mflat[p]
+            k = np.uint64(base) + np.uint64(oflat[p]) * unb
             if has_lf:
                 hist[k] += ms0 * mv
             if has_rt:
-                hist[k + np.uint64(hb)] += ms2 * mv
+                hist[k + uhb] += ms2 * mv
             y += 1
+            p += uw
     # boundary cells only collect 7/8 of an interior cell's weight (corners are scaled twice)
     for o in range(n_orients):
         b = o * nb
