@@ -106,3 +106,17 @@ def test_zero_sample_outside_frame_and_config_errors() -> None:
         ScaleFilterConfig(scale_step=1.0)
     with pytest.raises(RuntimeError):
         f.response(xs)
+
+
+@pytest.mark.parametrize("pos", [(120.0, 160.0), (8.0, 300.5), (235.0, 3.0), (-10.0, 150.0)])
+def test_frame_crops_equal_base_crops_bit_for_bit(pos: tuple[float, float]) -> None:
+    """Day mode crops the frame itself in the batched kernel (clamping rows and columns); an identity
+    preprocess takes the reference route through the clamped max-scale crop: the same sample."""
+    rng = np.random.default_rng(5)
+    frame = rng.integers(0, 256, (240, 320, 3), dtype=np.uint8)
+    args = (ScaleFilterConfig(), (40, 48), (40, 48), (160, 160), (240, 320))
+    direct = ScaleFilter(*args)
+    via_base = ScaleFilter(*args, preprocess=lambda patch: patch)
+    for scale in (1.0, 1.3, 0.8):
+        a, b = direct.sample(frame, pos, scale), via_base.sample(frame, pos, scale)
+        assert a.shape == b.shape and np.array_equal(a.view(np.uint32), b.view(np.uint32))
