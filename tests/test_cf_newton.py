@@ -95,3 +95,20 @@ def test_zero_iterations_gives_grid_peak() -> None:
     response, responsef = _shifted_peaks((16, 16), [(3.0, -2.0)], [1.0])
     peak = resp_newton(response, responsef, 0)
     assert (peak.row, peak.col) == pytest.approx((3.0, -2.0), abs=1e-9)
+
+
+def test_half_spectra_give_the_same_peak_bit_for_bit() -> None:
+    """``half=True`` expands the rfft2 half inside the kernel: the very same Peak as the full input."""
+    from adtrack.cf import half_to_full
+    from adtrack.cf.fourier import irfft2, rfft2
+
+    rng = np.random.default_rng(4)
+    for h, w in ((12, 10), (9, 7), (46, 46)):
+        resp = rng.standard_normal((h, w, 3)).astype(np.float32)
+        resp[h // 3, w // 4, 1] += 8.0
+        half = rfft2(resp).astype(np.complex64)
+        response = irfft2(half, (h, w))
+        a = resp_newton(response, half_to_full(half, w), 50)
+        b = resp_newton(response, half, 50, half=True)
+        assert (a.row, a.col, a.scale_index, a.score) == (b.row, b.col, b.scale_index, b.score)
+        assert np.array_equal(a.scale_scores, b.scale_scores)

@@ -44,13 +44,16 @@ def resp_newton(
     ky: np.ndarray | None = None,
     kx: np.ndarray | None = None,
     tol: float = 0.0,
+    half: bool = False,
 ) -> Peak:
     """Port of ``resp_newton(response, responsef, iterations, ky, kx, use_sz)``.
 
     ``response`` is (H, W) or (H, W, S) real, ``responsef`` its full (not half) DFT of the same
-    shape. ``ky``/``kx`` default to :func:`~adtrack.cf.labels.centered_offsets`. With ``tol > 0``
-    the loop stops once every Newton step is below ``tol`` radians (the remaining iterations of
-    the reference would not move the estimate; ``tol=0`` runs all of them).
+    shape, or with ``half`` its ``rfft2`` half (H, W//2 + 1[, S]), expanded here by Hermitian
+    symmetry (the values of :func:`~adtrack.cf.fourier.half_to_full`). ``ky``/``kx`` default to
+    :func:`~adtrack.cf.labels.centered_offsets`. With ``tol > 0`` the loop stops once every Newton
+    step is below ``tol`` radians (the remaining iterations of the reference would not move the
+    estimate; ``tol=0`` runs all of them).
     """
     if response.ndim == 2:
         response = response[:, :, None]
@@ -68,7 +71,10 @@ def resp_newton(
     trans_col = np.mod(cols + (w - 1) // 2, w) - (w - 1) // 2
     init_y = 2.0 * np.pi * trans_row / h
     init_x = 2.0 * np.pi * trans_col / w
-    rf = np.ascontiguousarray(np.moveaxis(responsef, 2, 0), dtype=np.complex128)  # (S, H, W)
+    if half:
+        rf = _full_spectra(responsef, w)
+    else:
+        rf = np.ascontiguousarray(np.moveaxis(responsef, 2, 0), dtype=np.complex128)  # (S, H, W)
     pos_y, pos_x, final = _newton_kernel(rf, ky, kx, init_y.astype(np.float64), init_x.astype(np.float64),
                                          int(iterations), float(tol))
     final = final / (h * w)
@@ -81,6 +87,23 @@ def resp_newton(
     disp_row = (np.mod(pos_y[sind] + np.pi, 2 * np.pi) - np.pi) / (2 * np.pi) * h
     disp_col = (np.mod(pos_x[sind] + np.pi, 2 * np.pi) - np.pi) / (2 * np.pi) * w
     return Peak(float(disp_row), float(disp_col), sind, float(final[sind]), final)
+
+
+@numba.njit(cache=True)
+def _full_spectra(xh, width):  # pragma: no cover - numba
+    """(H, W//2 + 1, S) half spectra -> (S, H, W) complex128 full spectra, ``X[k, w] = conj(X[-k, W - w])``
+    for the missing columns (a conjugate and a widening: exact)."""
+    h, nh, n_s = xh.shape
+    out = np.empty((n_s, h, width), dtype=np.complex128)
+    for s in range(n_s):
+        for i in range(h):
+            row = out[s, i]
+            for j in range(nh):
+                row[j] = np.complex128(xh[i, j, s])
+            src = (h - i) % h
+            for j in range(nh, width):
+                row[j] = np.complex128(xh[src, width - j, s]).conjugate()
+    return out
 
 
 @numba.njit(cache=True, error_model="numpy")

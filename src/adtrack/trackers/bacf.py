@@ -219,8 +219,12 @@ class BACF(Tracker):
             xtf = rfft2(stack, axes=(1, 2))  # (S, H, W//2+1, C)
             responsef = np.einsum("ijk,sijk->ijs", np.conj(self.g_f), xtf)
         response = irfft2(responsef, self.use_sz)
-        peak = resp_newton(response, half_to_full(responsef, w), c.newton_iterations, self.ky, self.kx,
-                           tol=c.newton_tol)
+        if c.fast:
+            peak = resp_newton(response, responsef, c.newton_iterations, self.ky, self.kx, tol=c.newton_tol,
+                               half=True)
+        else:
+            peak = resp_newton(response, half_to_full(responsef, w), c.newton_iterations, self.ky, self.kx,
+                               tol=c.newton_tol)
         factor = float(self.scale_factors[peak.scale_index])
         translation = _mround(np.array([peak.row, peak.col]) * self.cell * self.scale * factor)
         self.scale = min(max(self.scale * factor, self.min_scale), self.max_scale)
@@ -228,7 +232,12 @@ class BACF(Tracker):
 
         xf = self._train_sample(image)
         lr = c.learning_rate
-        self.model_xf = (1.0 - lr) * self.model_xf + lr * xf
+        if c.fast:  # in place: the same two products and sum as below, without the temporaries
+            np.multiply(self.model_xf, 1.0 - lr, out=self.model_xf)
+            np.multiply(xf, lr, out=xf)
+            self.model_xf += xf
+        else:
+            self.model_xf = (1.0 - lr) * self.model_xf + lr * xf
         self._train()
         return self.current_box()
 
