@@ -622,6 +622,7 @@ def _linear_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, are
     for dy in range(dh):
         r0 = min(max(yofs[dy], 0), sh - 1)
         r1 = min(max(yofs[dy] + 1, 0), sh - 1)
+        # both rows' load-and-pass stay inline: a shared helper call slowed this loop by a fifth
         if have0 != r0:
             if have1 == r0:  # the next output row moved down one source row: swap, no copy
                 row0, row1 = row1, row0

@@ -237,6 +237,7 @@ def _best_of_three_gradients(planar, bm2, bgx, bgy):
             bm[x] = m2 if t2 else bmv
             bx[x] = gx2 if t2 else bxv
             by[x] = gy2 if t2 else byv
+        # the generic loop's border columns, kept inline: as a called helper they halved this loop's speed
         for x in (0, w - 1):
             xp = max(x - 1, 0)
             xn = min(x + 1, w - 1)
