@@ -133,10 +133,14 @@ def train_bacf(
     mu = settings.mu
     if fast and half and model_xf.ndim == 3:
         xf = np.ascontiguousarray(model_xf)
-        g_f = np.zeros_like(xf)  # returned as is with 0 iterations
+        if settings.iterations < 1:
+            return np.zeros_like(xf)
+        # h = l = 0 at the start: the first G step and L update take them as zeros without reading,
+        # so none of these buffers needs clearing
+        g_f = np.empty_like(xf)
         q = np.empty_like(xf)
-        h_f = np.zeros_like(xf)
-        l_f = np.zeros_like(xf)
+        h_f = np.empty_like(xf)
+        l_f = np.empty_like(xf)
         crop = support_transform(size_hw, support_hw, xf.dtype)
         yf = np.ascontiguousarray(yf, dtype=xf.dtype)
         for it in range(settings.iterations):
@@ -144,7 +148,7 @@ def train_bacf(
             if it == settings.iterations - 1:
                 break  # only g is returned: the last H and L steps would not change it
             crop(q, T / (mu * T + settings.lam), out=h_f)
-            _l_update(l_f, g_f, h_f, mu)
+            _l_update(l_f, g_f, h_f, mu, it == 0)
             mu = next_mu(mu, settings.beta, settings.mu_max)
         return g_f
     g_f = np.zeros_like(model_xf)
@@ -245,11 +249,13 @@ def support_transform(size_hw: tuple[int, int], support_hw: tuple[int, int],
 @numba.njit(cache=True)
 def _g_and_q(xf, yf, h_f, l_f, s_xx, mu, T, g_out, q_out, zero_hl=False):  # pragma: no cover - numba
     """:func:`g_step` per frequency, also writing the H-step input ``q = mu g + l``. ``zero_hl``: h and
-    l are all zero (the first iteration), so the sums S_lx and S_hx are +0 and their loops are skipped
-    (the same bits: each starts at +0 and adds only signed zeros)."""
+    l are all zero (the first iteration) and are not read: the sums S_lx and S_hx are +0 and their
+    loops are skipped (the same bits: each starts at +0 and adds only signed zeros), and the G and q
+    formulas take literal zeros in their place."""
     n_rows, n_cols, n_ch = xf.shape
     inv_tmu = 1.0 / (T * mu)
     inv_mu = 1.0 / mu
+    zero = np.complex64(0)
     for i in range(n_rows):
         for j in range(n_cols):
             s_lx = 0j
@@ -263,20 +269,34 @@ def _g_and_q(xf, yf, h_f, l_f, s_xx, mu, T, g_out, q_out, zero_hl=False):  # pra
             y = yf[i, j]
             coef = (sxx * y * inv_tmu - s_lx * inv_mu + s_hx) / (sxx + T * mu)
             yt = y * inv_tmu
-            for c in range(n_ch):
-                x = xf[i, j, c]
-                g = yt * x - inv_mu * l_f[i, j, c] + h_f[i, j, c] - x * coef
-                g_out[i, j, c] = g
-                q_out[i, j, c] = mu * g + l_f[i, j, c]
+            if zero_hl:
+                for c in range(n_ch):
+                    x = xf[i, j, c]
+                    g = yt * x - inv_mu * zero + zero - x * coef
+                    g_out[i, j, c] = g
+                    q_out[i, j, c] = mu * g + zero
+            else:
+                for c in range(n_ch):
+                    x = xf[i, j, c]
+                    lv = l_f[i, j, c]
+                    g = yt * x - inv_mu * lv + h_f[i, j, c] - x * coef
+                    g_out[i, j, c] = g
+                    q_out[i, j, c] = mu * g + lv
 
 
 @numba.njit(cache=True)
-def _l_update(l_f, g_f, h_f, mu):  # pragma: no cover - numba
+def _l_update(l_f, g_f, h_f, mu, zero_l=False):  # pragma: no cover - numba
+    """``l += mu (g - h)``; ``zero_l``: l is all zero and not read (``0 + mu (g - h)``, the same bits)."""
     a = l_f.reshape(-1)
     g = g_f.reshape(-1)
     h = h_f.reshape(-1)
-    for k in range(a.size):
-        a[k] += mu * (g[k] - h[k])
+    if zero_l:
+        zero = np.complex64(0)
+        for k in range(a.size):
+            a[k] = zero + mu * (g[k] - h[k])
+    else:
+        for k in range(a.size):
+            a[k] += mu * (g[k] - h[k])
 
 
 @numba.njit(cache=True, nogil=True)

@@ -115,7 +115,9 @@ def _newton_kernel(rf, ky, kx, init_y, init_x, iterations, tol):  # pragma: no c
     the trajectories close to MATLAB's): ``y_resp = ey R``, ``resp_x = R ex``,
     ``grad = -imag((ky.ey) resp_x), -imag(y_resp (kx.ex))``, ``ival = 1i (ey resp_x)``,
     ``H_yy = real(-(ky^2.ey) resp_x + ival)``, ``H_xx = real(-y_resp (kx^2.ex) + ival)``,
-    ``H_xy = real(-(ky.ey) (R (kx.ex)))``.
+    ``H_xy = real(-(ky.ey) (R (kx.ex)))``. Each matrix-vector product accumulates over its index in
+    that order, one accumulator per output element, with the output index innermost (a row-major
+    pass over R and over a transposed copy of it) so that the loops vectorise: the same bits.
     """
     n_s, h, w = rf.shape
     pos_y = init_y.copy()
@@ -125,7 +127,14 @@ def _newton_kernel(rf, ky, kx, init_y, init_x, iterations, tol):  # pragma: no c
     ex = np.empty(w, dtype=np.complex128)
     kex = np.empty(w, dtype=np.complex128)
     y_resp = np.empty(w, dtype=np.complex128)
+    rx = np.empty(h, dtype=np.complex128)
+    rkx = np.empty(h, dtype=np.complex128)
+    rt = np.empty((w, h), dtype=np.complex128)
     for s in range(n_s):
+        r = rf[s]
+        for i in range(h):
+            for j in range(w):
+                rt[j, i] = r[i, j]
         y = pos_y[s]
         x = pos_x[s]
         for i in range(h):
@@ -135,25 +144,34 @@ def _newton_kernel(rf, ky, kx, init_y, init_x, iterations, tol):  # pragma: no c
         for _ in range(iterations):
             for j in range(w):
                 kex[j] = kx[j] * ex[j]
-                acc = 0j
+            # every sum below runs over the same index in the same order as the scalar loops
+            for j in range(w):
+                y_resp[j] = 0j
+            for i in range(h):
+                e = ey[i]
+                ri = r[i]
+                for j in range(w):
+                    y_resp[j] += e * ri[j]
+            for i in range(h):
+                rx[i] = 0j
+                rkx[i] = 0j
+            for j in range(w):
+                e = ex[j]
+                ke = kex[j]
+                tj = rt[j]
                 for i in range(h):
-                    acc += ey[i] * rf[s, i, j]
-                y_resp[j] = acc
+                    rx[i] += tj[i] * e
+                    rkx[i] += tj[i] * ke
             gy = 0j
             f = 0j
             hyy = 0j
             hxy = 0j
             for i in range(h):
-                rx = 0j
-                rkx = 0j
-                for j in range(w):
-                    rx += rf[s, i, j] * ex[j]
-                    rkx += rf[s, i, j] * kex[j]
                 kye = ky[i] * ey[i]
-                gy += kye * rx
-                f += ey[i] * rx
-                hyy += (ky[i] * ky[i] * ey[i]) * rx
-                hxy += kye * rkx
+                gy += kye * rx[i]
+                f += ey[i] * rx[i]
+                hyy += (ky[i] * ky[i] * ey[i]) * rx[i]
+                hxy += kye * rkx[i]
             gx = 0j
             hxx = 0j
             for j in range(w):
@@ -177,10 +195,12 @@ def _newton_kernel(rf, ky, kx, init_y, init_x, iterations, tol):  # pragma: no c
             if tol > 0 and abs(step_y) < tol and abs(step_x) < tol:
                 break
         for j in range(w):
-            acc = 0j
-            for i in range(h):
-                acc += ey[i] * rf[s, i, j]
-            y_resp[j] = acc
+            y_resp[j] = 0j
+        for i in range(h):
+            e = ey[i]
+            ri = r[i]
+            for j in range(w):
+                y_resp[j] += e * ri[j]
         f = 0j
         for j in range(w):
             f += y_resp[j] * ex[j]

@@ -454,16 +454,24 @@ def _norm_matrix(r2, n_orients, hb, wb, bin_size):
     n1 = hb1 + 1
     nb = wb * hb
     for o in range(n_orients):
-        for x in range(wb):
+        for x in range(wb):  # row views: LLVM vectorises the column (aliasing ruled out)
+            dst = nmat[n1 + x * hb1: n1 + x * hb1 + hb]
+            src = r2[o * nb + x * hb: o * nb + x * hb + hb]
             for y in range(hb):
-                v = r2[o * nb + x * hb + y]
-                nmat[n1 + x * hb1 + y] += v * v
+                v = src[y]
+                dst[y] += v * v
+    # The MEX overwrites N in place, but each entry reads only entries not yet overwritten (itself,
+    # the next row, the next column), so a column is computed into a buffer first: the loop then
+    # vectorises (exact sqrt and division, the same sums).
+    tmp = np.empty(max(hb - 1, 0), dtype=np.float32)
     for x in range(wb - 1):
+        k0 = n1 + x * hb1
+        a = nmat[k0: k0 + hb]
+        b = nmat[k0 + hb1: k0 + hb1 + hb]
         for y in range(hb - 1):
-            k = n1 + x * hb1 + y
-            nmat[k] = _ONE / np.float32(
-                math.sqrt(nmat[k] + nmat[k + 1] + nmat[k + hb1] + nmat[k + hb1 + 1] + eps)
-            )
+            tmp[y] = _ONE / np.float32(math.sqrt(a[y] + a[y + 1] + b[y] + b[y + 1] + eps))
+        for y in range(hb - 1):
+            a[y] = tmp[y]
     nmat[0] = nmat[hb1 + 1]
     for y in range(hb1):
         nmat[y] = nmat[hb1 + y]
@@ -548,15 +556,16 @@ def _fhog_into(planar, obins, bin_size, n_orients, clip, approx, res, sc, window
     out[3 * n_orients:] = _ZERO
     _normalise(out, r1, r2, nmat, hb, wb, n_orients, clip)
     n_out = 3 * n_orients + 4
+    # x outer: the reads out[:, x, y] walk along cached lines (y outer took a new line per read)
     if window.size == 0:
-        for y in range(hb):
-            for x in range(wb):
+        for x in range(wb):
+            for y in range(hb):
                 dst = res[y, x]
                 for ch in range(n_out):
                     dst[ch] = out[ch, x, y]
     else:
-        for y in range(hb):
-            for x in range(wb):
+        for x in range(wb):
+            for y in range(hb):
                 dst = res[y, x]
                 wv = window[y, x]
                 for ch in range(n_out):
