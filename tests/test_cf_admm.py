@@ -126,3 +126,33 @@ def test_bacf_first_g_step_skips_the_zero_sums_bit_for_bit() -> None:
     _g_and_q(xf, yf, zero, zero, sum_xx(xf), 1.0, 84.0, out[2], out[3], True)
     assert np.array_equal(out[0].view(np.uint32), out[2].view(np.uint32))
     assert np.array_equal(out[1].view(np.uint32), out[3].view(np.uint32))
+
+
+def test_bacf_first_steps_do_not_read_h_and_l() -> None:
+    """train_bacf leaves h and l uncleared: the first G step and L update must not read them."""
+    from adtrack.cf.admm import _g_and_q, _l_update, sum_xx
+
+    rng = np.random.default_rng(12)
+    xf = (rng.standard_normal((9, 6, 4)) + 1j * rng.standard_normal((9, 6, 4))).astype(np.complex64)
+    yf = (rng.standard_normal((9, 6)) + 1j * rng.standard_normal((9, 6))).astype(np.complex64)
+    zero, junk = np.zeros_like(xf), np.full_like(xf, np.nan + 1j * np.nan)
+    out = [np.empty_like(xf) for _ in range(4)]
+    _g_and_q(xf, yf, zero, zero, sum_xx(xf), 1.0, 54.0, out[0], out[1], False)
+    _g_and_q(xf, yf, junk, junk, sum_xx(xf), 1.0, 54.0, out[2], out[3], True)
+    assert np.array_equal(out[0].view(np.uint32), out[2].view(np.uint32))
+    assert np.array_equal(out[1].view(np.uint32), out[3].view(np.uint32))
+    h = (rng.standard_normal(xf.shape) + 1j * rng.standard_normal(xf.shape)).astype(np.complex64)
+    l_zero, l_junk = zero.copy(), junk.copy()
+    _l_update(l_zero, out[0], h, 1.0)
+    _l_update(l_junk, out[0], h, 1.0, True)
+    assert np.array_equal(l_zero.view(np.uint32), l_junk.view(np.uint32))
+
+
+@pytest.mark.parametrize("channels", [1, 2, 8, 17, 31, 42])
+def test_sum_xx_kernel_has_the_einsum_bits(channels: int) -> None:
+    from adtrack.cf.admm import sum_xx, sum_xx_einsum
+
+    rng = np.random.default_rng(channels)
+    xf = (rng.standard_normal((13, 8, channels)) + 1j * rng.standard_normal((13, 8, channels)))
+    xf = (xf * rng.uniform(1e-3, 1e3, (13, 8, 1))).astype(np.complex64)
+    assert np.array_equal(sum_xx(xf).view(np.uint32), sum_xx_einsum(xf).view(np.uint32))

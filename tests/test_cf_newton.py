@@ -112,3 +112,88 @@ def test_half_spectra_give_the_same_peak_bit_for_bit() -> None:
         b = resp_newton(response, half, 50, half=True)
         assert (a.row, a.col, a.scale_index, a.score) == (b.row, b.col, b.scale_index, b.score)
         assert np.array_equal(a.scale_scores, b.scale_scores)
+
+
+def _scalar_newton(rf, ky, kx, init_y, init_x, iterations, tol):  # pragma: no cover - numba
+    """The kernel's maths with each sum as one scalar loop (the order the reference's mtimesx uses)."""
+    n_s, h, w = rf.shape
+    pos_y, pos_x, final = init_y.copy(), init_x.copy(), np.empty(n_s)
+    ey = np.empty(h, dtype=np.complex128)
+    ex = np.empty(w, dtype=np.complex128)
+    kex = np.empty(w, dtype=np.complex128)
+    y_resp = np.empty(w, dtype=np.complex128)
+    for s in range(n_s):
+        y, x = pos_y[s], pos_x[s]
+        for i in range(h):
+            ey[i] = np.exp(1j * ky[i] * y)
+        for j in range(w):
+            ex[j] = np.exp(1j * kx[j] * x)
+        for _ in range(iterations):
+            for j in range(w):
+                kex[j] = kx[j] * ex[j]
+                acc = 0j
+                for i in range(h):
+                    acc += ey[i] * rf[s, i, j]
+                y_resp[j] = acc
+            gy, f, hyy, hxy = 0j, 0j, 0j, 0j
+            for i in range(h):
+                rx, rkx = 0j, 0j
+                for j in range(w):
+                    rx += rf[s, i, j] * ex[j]
+                    rkx += rf[s, i, j] * kex[j]
+                kye = ky[i] * ey[i]
+                gy += kye * rx
+                f += ey[i] * rx
+                hyy += (ky[i] * ky[i] * ey[i]) * rx
+                hxy += kye * rkx
+            gx, hxx = 0j, 0j
+            for j in range(w):
+                gx += y_resp[j] * kex[j]
+                hxx += y_resp[j] * (kx[j] * kx[j] * ex[j])
+            ival = 1j * f
+            grad_y, grad_x = -gy.imag, -gx.imag
+            h_yy, h_xx, h_xy = (-hyy + ival).real, (-hxx + ival).real, (-hxy).real
+            det = h_yy * h_xx - h_xy * h_xy
+            step_y = (h_xx * grad_y - h_xy * grad_x) / det
+            step_x = (h_yy * grad_x - h_xy * grad_y) / det
+            y, x = y - step_y, x - step_x
+            for i in range(h):
+                ey[i] = np.exp(1j * ky[i] * y)
+            for j in range(w):
+                ex[j] = np.exp(1j * kx[j] * x)
+            if tol > 0 and abs(step_y) < tol and abs(step_x) < tol:
+                break
+        for j in range(w):
+            acc = 0j
+            for i in range(h):
+                acc += ey[i] * rf[s, i, j]
+            y_resp[j] = acc
+        f = 0j
+        for j in range(w):
+            f += y_resp[j] * ex[j]
+        final[s], pos_y[s], pos_x[s] = f.real, y, x
+    return pos_y, pos_x, final
+
+
+@pytest.mark.parametrize(("size", "iterations", "tol"), [((50, 50), 50, 1e-10), ((23, 17), 50, 0.0),
+                                                         ((7, 30), 5, 0.0), ((3, 4), 50, 1e-10)])
+def test_vectorised_kernel_has_the_scalar_loops_bits(
+    size: tuple[int, int], iterations: int, tol: float
+) -> None:
+    """The kernel reorders its loops (output index innermost) without changing any sum's order."""
+    import numba
+
+    from adtrack.cf.newton import _newton_kernel
+
+    scalar = numba.njit(error_model="numpy")(_scalar_newton)
+    rng = np.random.default_rng(sum(size))
+    h, w = size
+    response = 0.02 * rng.standard_normal((5, h, w))
+    response[:, 1, 2] += 1.0
+    rf = np.fft.fft2(response, axes=(1, 2))
+    ky, kx = centered_offsets(h).astype(np.float64), centered_offsets(w).astype(np.float64)
+    y0, x0 = 0.3 * rng.standard_normal(5), 0.3 * rng.standard_normal(5)
+    got = _newton_kernel(rf, ky, kx, y0, x0, iterations, tol)
+    want = scalar(rf, ky, kx, y0, x0, iterations, tol)
+    for a, b in zip(got, want, strict=True):
+        assert np.array_equal(a.view(np.uint64), b.view(np.uint64))

@@ -278,3 +278,39 @@ def test_ties_between_channels_go_to_the_first() -> None:
     got, want = fhog(colour, 4, 9), fhog(a, 4, 9)
     assert np.array_equal(got.view(np.uint32), want.view(np.uint32))
     assert not np.array_equal(fhog(255 - a, 4, 9), want)  # the second channel alone would differ
+
+
+def _mex_norm_matrix(r2: np.ndarray, n_orients: int, hb: int, wb: int, bin_size: int) -> np.ndarray:
+    """hogNormMatrix's sums and its in-place 1/sqrt pass, statement by statement (float32)."""
+    f32 = np.float32
+    hb1, wb1, n1, nb = hb + 1, wb + 1, hb + 2, wb * hb
+    eps = f32(1e-4) / f32(4.0)
+    for _ in range(4):
+        eps = eps / f32(bin_size)
+    nmat = np.zeros(hb1 * wb1, dtype=np.float32)
+    for o in range(n_orients):
+        for x in range(wb):
+            for y in range(hb):
+                v = r2[o * nb + x * hb + y]
+                nmat[n1 + x * hb1 + y] += v * v
+    for x in range(wb - 1):
+        for y in range(hb - 1):
+            k = n1 + x * hb1 + y
+            total = f32(f32(f32(f32(nmat[k] + nmat[k + 1]) + nmat[k + hb1]) + nmat[k + hb1 + 1]) + eps)
+            nmat[k] = f32(1.0) / np.sqrt(total, dtype=np.float32)
+    return nmat
+
+
+@pytest.mark.parametrize(("hb", "wb"), [(50, 50), (7, 11), (13, 5), (2, 3), (1, 9), (1, 1)])
+def test_norm_matrix_interior_is_the_in_place_mex_loop_bit_for_bit(hb: int, wb: int) -> None:
+    """The norm matrix is computed a column at a time out of place: each entry reads only entries
+    the MEX's in-place loop has not yet overwritten, so the values are the same bits."""
+    rng = np.random.default_rng(hb * 100 + wb)
+    r2 = (rng.random(9 * hb * wb) ** 3 * 50).astype(np.float32)
+    r2[: hb * wb // 3] = 0.0
+    got = fhog_module._norm_matrix(r2, 9, hb, wb, 4)
+    want = _mex_norm_matrix(r2, 9, hb, wb, 4)
+    hb1 = hb + 1
+    for x in range(wb - 1):  # the interior entries (the padding copies them)
+        k = hb + 2 + x * hb1
+        assert np.array_equal(got[k:k + hb - 1].view(np.uint32), want[k:k + hb - 1].view(np.uint32))

@@ -47,7 +47,32 @@ def g_step(
 
 def sum_xx(xf: np.ndarray) -> np.ndarray:
     """``S_xx = sum_c conj(x) .* x`` (real, same dtype precision as ``xf``)."""
+    if xf.dtype == np.complex64 and xf.ndim == 3:
+        return _sum_xx_sequential(xf)
+    return sum_xx_einsum(xf)
+
+
+def sum_xx_einsum(xf: np.ndarray) -> np.ndarray:
+    """:func:`sum_xx` as two einsums (the reference formulation)."""
     return np.einsum("ijk,ijk->ij", xf.real, xf.real) + np.einsum("ijk,ijk->ij", xf.imag, xf.imag)
+
+
+@numba.njit(cache=True)
+def _sum_xx_sequential(xf):  # pragma: no cover - numba
+    # the einsums' arithmetic in one pass: on the strided real/imag views einsum sums the channels
+    # one after another in float32, so these are its bits (a test checks it)
+    n_rows, n_cols, n_ch = xf.shape
+    out = np.empty((n_rows, n_cols), dtype=np.float32)
+    for i in range(n_rows):
+        for j in range(n_cols):
+            re = np.float32(0.0)
+            im = np.float32(0.0)
+            for c in range(n_ch):
+                v = xf[i, j, c]
+                re += v.real * v.real
+                im += v.imag * v.imag
+            out[i, j] = re + im
+    return out
 
 
 def support_slices(size_hw: tuple[int, int], support_hw: tuple[int, int]) -> tuple[slice, slice]:
