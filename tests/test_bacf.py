@@ -101,3 +101,21 @@ def test_deterministic() -> None:
         t.init(frames[0], (*corners[0], 30, 30))
         runs.append([tuple(t.update(f)) for f in frames[1:]])
     assert runs[0] == runs[1]
+
+
+def test_fused_model_update_has_numpys_bits() -> None:
+    """The one-pass model update equals ``(1 - lr) * model + lr * xf`` on complex64, signed zeros too."""
+    from adtrack.trackers.bacf import _blend_in_place
+
+    rng = np.random.default_rng(4)
+    model = (rng.standard_normal((9, 5, 7)) + 1j * rng.standard_normal((9, 5, 7))).astype(np.complex64)
+    xf = (rng.standard_normal((9, 5, 7)) + 1j * rng.standard_normal((9, 5, 7))).astype(np.complex64)
+    model[0] = 0
+    model[1].real = -0.0
+    xf[2] = -0.0
+    lr = 0.013
+    want = (1.0 - lr) * model + lr * xf
+    got = model.copy()
+    _blend_in_place(got, xf, np.float32(1.0 - lr), np.float32(lr))
+    assert want.dtype == np.complex64
+    assert np.array_equal(got.view(np.uint32), want.view(np.uint32))

@@ -197,3 +197,44 @@ def test_vectorised_kernel_has_the_scalar_loops_bits(
     want = scalar(rf, ky, kx, y0, x0, iterations, tol)
     for a, b in zip(got, want, strict=True):
         assert np.array_equal(a.view(np.uint64), b.view(np.uint64))
+
+
+def _numpy_peak(response: np.ndarray, rf: np.ndarray, iterations: int, tol: float):
+    """resp_newton's selection in numpy around the Newton kernel (what the fused kernel replaces)."""
+    from adtrack.cf.newton import _newton_kernel
+
+    h, w, _ = response.shape
+    ky, kx = centered_offsets(h).astype(np.float64), centered_offsets(w).astype(np.float64)
+    rows, cols, init_max = grid_argmax(response)
+    init_y = 2.0 * np.pi * (np.mod(rows + (h - 1) // 2, h) - (h - 1) // 2) / h
+    init_x = 2.0 * np.pi * (np.mod(cols + (w - 1) // 2, w) - (w - 1) // 2) / w
+    pos_y, pos_x, final = _newton_kernel(rf, ky, kx, init_y, init_x, iterations, tol)
+    final = final / (h * w)
+    revert = (final < init_max) | ~np.isfinite(final)
+    final = np.where(revert, init_max, final)
+    pos_y, pos_x = np.where(revert, init_y, pos_y), np.where(revert, init_x, pos_x)
+    sind = int(np.argmax(final))
+    row = (np.mod(pos_y[sind] + np.pi, 2 * np.pi) - np.pi) / (2 * np.pi) * h
+    col = (np.mod(pos_x[sind] + np.pi, 2 * np.pi) - np.pi) / (2 * np.pi) * w
+    return row, col, sind, final
+
+
+@pytest.mark.parametrize("case", ["plain", "ties", "nan"])
+def test_fused_peak_selection_equals_the_numpy_one(case: str) -> None:
+    rng = np.random.default_rng(7)
+    response = 0.05 * rng.standard_normal((17, 22, 4))
+    response[3, 5, :] += 1.0
+    if case == "ties":
+        response[:, :, 1] = 0.25
+        response[2, 9, 2] = response[11, 4, 2] = 2.0
+    if case == "nan":
+        response[4, 0, 3] = np.nan
+    responsef = np.fft.fft2(response, axes=(0, 1))
+    rf = np.ascontiguousarray(np.moveaxis(responsef, 2, 0))
+    with np.errstate(invalid="ignore"):
+        want = _numpy_peak(response, rf, 50, 1e-10)
+        got = resp_newton(response, responsef, 50, tol=1e-10)
+    assert got.scale_index == want[2]
+    assert np.float64(got.row).tobytes() == np.float64(want[0]).tobytes()
+    assert np.float64(got.col).tobytes() == np.float64(want[1]).tobytes()
+    np.testing.assert_array_equal(got.scale_scores, want[3])

@@ -66,27 +66,67 @@ def resp_newton(
     ky = np.asarray(ky, dtype=np.float64)
     kx = np.asarray(kx, dtype=np.float64)
 
-    rows, cols, init_max = grid_argmax(response)
-    trans_row = np.mod(rows + (h - 1) // 2, h) - (h - 1) // 2
-    trans_col = np.mod(cols + (w - 1) // 2, w) - (w - 1) // 2
-    init_y = 2.0 * np.pi * trans_row / h
-    init_x = 2.0 * np.pi * trans_col / w
     if half:
         rf = _full_spectra(responsef, w)
     else:
         rf = np.ascontiguousarray(np.moveaxis(responsef, 2, 0), dtype=np.complex128)  # (S, H, W)
-    pos_y, pos_x, final = _newton_kernel(rf, ky, kx, init_y.astype(np.float64), init_x.astype(np.float64),
-                                         int(iterations), float(tol))
-    final = final / (h * w)
-    # NaN scores (singular Hessian) compare False in MATLAB too, so they are kept; guard them here.
-    revert = (final < init_max) | ~np.isfinite(final)
-    final = np.where(revert, init_max, final)
-    pos_y = np.where(revert, init_y, pos_y)
-    pos_x = np.where(revert, init_x, pos_x)
-    sind = int(np.argmax(final))
-    disp_row = (np.mod(pos_y[sind] + np.pi, 2 * np.pi) - np.pi) / (2 * np.pi) * h
-    disp_col = (np.mod(pos_x[sind] + np.pi, 2 * np.pi) - np.pi) / (2 * np.pi) * w
-    return Peak(float(disp_row), float(disp_col), sind, float(final[sind]), final)
+    disp_row, disp_col, sind, final = _peak_kernel(np.ascontiguousarray(response), rf, ky, kx,
+                                                   int(iterations), float(tol))
+    return Peak(float(disp_row), float(disp_col), int(sind), float(final[sind]), final)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _peak_kernel(response, rf, ky, kx, iterations, tol):  # pragma: no cover - numba
+    """The whole of ``resp_newton`` after the spectra: grid peaks (as :func:`grid_argmax`, NaN first as
+    ``np.argmax``), Newton, the reverts, the best scale (first maximum) and its wrapped displacement in
+    cells. Returns (row, col, scale index, per-scale scores)."""
+    h, w, n_s = response.shape
+    half_h = (h - 1) // 2
+    half_w = (w - 1) // 2
+    init_y = np.empty(n_s)
+    init_x = np.empty(n_s)
+    init_max = np.empty(n_s)
+    for s in range(n_s):
+        best = response[0, 0, s]
+        bi = 0
+        bj = 0
+        if not np.isnan(best):
+            for j in range(w):  # column-major: MATLAB's first maximum
+                for i in range(h):
+                    v = response[i, j, s]
+                    if np.isnan(v):
+                        best, bi, bj = v, i, j
+                        break
+                    if v > best:
+                        best, bi, bj = v, i, j
+                if np.isnan(best):
+                    break
+        init_max[s] = best
+        init_y[s] = 2.0 * np.pi * ((bi + half_h) % h - half_h) / h
+        init_x[s] = 2.0 * np.pi * ((bj + half_w) % w - half_w) / w
+    pos_y, pos_x, final = _newton_kernel(rf, ky, kx, init_y, init_x, iterations, tol)
+    sind = 0
+    for s in range(n_s):
+        f = final[s] / (h * w)
+        # NaN scores (singular Hessian) compare False in MATLAB too, so they are kept; guard them here
+        if f < init_max[s] or not np.isfinite(f):
+            f = init_max[s]
+            pos_y[s] = init_y[s]
+            pos_x[s] = init_x[s]
+        final[s] = f
+    best = final[0]
+    if not np.isnan(best):
+        for s in range(1, n_s):  # np.argmax: the first maximum, a NaN first of all
+            if np.isnan(final[s]):
+                sind = s
+                break
+            if final[s] > best:
+                best = final[s]
+                sind = s
+    two_pi = 2 * np.pi
+    disp_row = (np.mod(pos_y[sind] + np.pi, two_pi) - np.pi) / two_pi * h
+    disp_col = (np.mod(pos_x[sind] + np.pi, two_pi) - np.pi) / two_pi * w
+    return disp_row, disp_col, sind, final
 
 
 @numba.njit(cache=True)

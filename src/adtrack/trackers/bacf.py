@@ -83,6 +83,12 @@ def _mround(x: np.ndarray | float) -> np.ndarray:
     return np.sign(a) * np.floor(np.abs(a) + 0.5)
 
 
+def _mround_scalar(x: float) -> int:
+    """:func:`_mround` of one float (the same IEEE operations), as an int."""
+    r = math.floor(abs(x) + 0.5)
+    return int(-r if x < 0 else r)
+
+
 class BACF(Tracker):
     """Background-Aware Correlation Filter tracker (single-threaded numpy / numba fHOG)."""
 
@@ -150,6 +156,9 @@ class BACF(Tracker):
             self._patches = np.empty((n,) + side + (depth,), dtype=np.uint8)
             self._feat = np.empty((n, side[0] // cell, side[1] // cell, fhog_num_channels(orients)),
                                   dtype=np.float32)
+            self._sizes = np.empty((n, 2), dtype=np.int64)
+            self._todo = np.ones(n, dtype=np.bool_)
+            self._window2d = np.ascontiguousarray(self.window[:, :, 0])
         self.model_xf = self._train_sample(frame[:, :, :1] if self._gray else frame)
         self._train()
 
@@ -180,13 +189,17 @@ class BACF(Tracker):
         c = self.config
         n = len(scales)
         patches = self._patches[:n]
-        sizes = _mround(self.sz[None, :] * np.asarray(scales, dtype=np.float64)[:, None]).astype(np.int64)
+        sz0, sz1 = float(self.sz[0]), float(self.sz[1])
+        sizes = self._sizes[:n]
+        for s, scale in enumerate(scales):  # _mround(sz * scale), per element in Python floats
+            sizes[s, 0] = _mround_scalar(sz0 * float(scale))
+            sizes[s, 1] = _mround_scalar(sz1 * float(scale))
         sizes[sizes < 1] = 2  # get_pixels
         if c.resize == "opencv24":  # all crops (borders replicated, unresized ones copied): one compiled call
             tops = math.floor(self.pos[0]) - sizes[:, 0] // 2
             lefts = math.floor(self.pos[1]) - sizes[:, 1] // 2
             area = patches.shape[2] <= sizes[:, 0]  # mexResize 'auto': new width <= old height
-            resize_cv24_many(image, tops, lefts, sizes, area, np.ones(n, np.bool_), patches)
+            resize_cv24_many(image, tops, lefts, sizes, area, self._todo[:n], patches)
         else:
             out_sz = self.sz.astype(int)
             for s in range(n):
@@ -194,7 +207,7 @@ class BACF(Tracker):
         h, w = self.use_sz
         if self._feat.shape[1:3] == (h, w):  # the window product inside the compiled call
             return fhog_stack(patches, self.cell, c.hog_orients, c.hog_clip, out=self._feat[:n],
-                              window=self.window[:, :, 0])
+                              window=self._window2d)
         feat = fhog_stack(patches, self.cell, c.hog_orients, c.hog_clip, out=self._feat[:n])
         feat = feat[:, :h, :w]
         feat *= self.window
@@ -226,16 +239,15 @@ class BACF(Tracker):
             peak = resp_newton(response, half_to_full(responsef, w), c.newton_iterations, self.ky, self.kx,
                                tol=c.newton_tol)
         factor = float(self.scale_factors[peak.scale_index])
-        translation = _mround(np.array([peak.row, peak.col]) * self.cell * self.scale * factor)
+        translation = np.array([_mround_scalar(peak.row * self.cell * self.scale * factor),
+                                _mround_scalar(peak.col * self.cell * self.scale * factor)], dtype=np.float64)
         self.scale = min(max(self.scale * factor, self.min_scale), self.max_scale)
         self.pos = self.pos + translation
 
         xf = self._train_sample(image)
         lr = c.learning_rate
-        if c.fast:  # in place: the same two products and sum as below, without the temporaries
-            np.multiply(self.model_xf, 1.0 - lr, out=self.model_xf)
-            np.multiply(xf, lr, out=xf)
-            self.model_xf += xf
+        if c.fast:  # in place, one pass: the same two products and sum as below
+            _blend_in_place(self.model_xf, xf, np.float32(1.0 - lr), np.float32(lr))
         else:
             self.model_xf = (1.0 - lr) * self.model_xf + lr * xf
         self._train()
@@ -262,6 +274,23 @@ def _response_f(g_f, xtf):  # pragma: no cover - numba
                     acc += g_f[i, j, k].conjugate() * xtf[s, i, j, k]
                 out[i, j, s] = acc
     return out
+
+
+@numba.njit(cache=True)
+def _blend_in_place(model, xf, keep, lr):  # pragma: no cover - numba
+    """``model = keep * model + lr * xf`` on complex64 spectra with numpy's arithmetic for a complex64
+    array times a real scalar (the scalar taken as the complex (s, 0): four products, two sums)."""
+    m = model.reshape(-1)
+    x = xf.reshape(-1)
+    z = np.float32(0.0)
+    for k in range(m.size):
+        a = m[k]
+        b = x[k]
+        ar = a.real * keep - a.imag * z
+        ai = a.real * z + a.imag * keep
+        br = b.real * lr - b.imag * z
+        bi = b.real * z + b.imag * lr
+        m[k] = complex(ar + br, ai + bi)
 
 
 registry.register("bacf", BACF, BACFConfig, "BACF (ICCV 2017), faithful port of BACF_optimized.m")
