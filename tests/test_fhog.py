@@ -314,3 +314,22 @@ def test_norm_matrix_interior_is_the_in_place_mex_loop_bit_for_bit(hb: int, wb: 
     for x in range(wb - 1):  # the interior entries (the padding copies them)
         k = hb + 2 + x * hb1
         assert np.array_equal(got[k:k + hb - 1].view(np.uint32), want[k:k + hb - 1].view(np.uint32))
+
+
+@pytest.mark.parametrize(("shape", "cell", "windowed"), [
+    ((2, 64, 48, 3), 4, True), ((1, 37, 29, 1), 3, False), ((3, 9, 14, 3), 2, True), ((1, 5, 6, 3), 4, True)])
+def test_cxy_layout_holds_the_same_bits(shape: tuple[int, ...], cell: int, windowed: bool) -> None:
+    """layout='cxy' fills (N, C, W', H') memory whose (N, H', W', C) view equals the default result."""
+    rng = np.random.default_rng(sum(shape))
+    stack = rng.integers(0, 256, shape, dtype=np.uint8)
+    stack[:, : shape[1] // 2] //= 50
+    window = rng.uniform(0, 1, (shape[1] // cell, shape[2] // cell)).astype(np.float32) if windowed else None
+    want = fhog_module.fhog_stack(stack, cell, window=window)
+    out = np.empty((shape[0], 31, shape[2] // cell, shape[1] // cell), dtype=np.float32)
+    got = fhog_module.fhog_stack(stack, cell, window=window, out=out, layout="cxy")
+    assert got.shape == want.shape and np.shares_memory(got, out)
+    assert np.array_equal(np.ascontiguousarray(got).view(np.uint32), want.view(np.uint32))
+    with pytest.raises(BadFrameError, match="out has shape"):
+        fhog_module.fhog_stack(stack, cell, out=np.empty(want.shape, np.float32), layout="cxy")
+    with pytest.raises(ValueError, match="layout"):
+        fhog_module.fhog_stack(stack, cell, layout="xyc")

@@ -537,10 +537,68 @@ def _normalise(out, r1, r2, nmat, hb, wb, n_orients, clip):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _fhog_into(planar, obins, bin_size, n_orients, clip, approx, res, sc, window):  # pragma: no cover
+def _normalise_windowed(out, r1, r2, nmat, hb, wb, n_orients, clip, wt):
+    """:func:`_normalise` into ``out`` (3*n_orients + 4, wb, hb) with every value times the window
+    ``wt`` (wb, hb): each product is taken on the stored float32 value, as multiplying afterwards."""
+    n2 = 2 * n_orients
+    tex = 3 * n_orients
+    r1v = r1.reshape((n2, wb, hb))
+    r2v = r2.reshape((n_orients, wb, hb))
+    nm = nmat.reshape((wb + 1, hb + 1))
+    out[tex:] = _ZERO
+    for o in range(n2):
+        for x in range(wb):
+            rr = r1v[o, x]
+            na = nm[x + 1]
+            nb_ = nm[x]
+            wr = wt[x]
+            dst = out[o, x]
+            t0 = out[tex, x]
+            t1 = out[tex + 1, x]
+            t2 = out[tex + 2, x]
+            t3 = out[tex + 3, x]
+            for y in range(hb):
+                rv = rr[y]
+                a = min(rv * na[y + 1], clip)
+                b = min(rv * na[y], clip)
+                c = min(rv * nb_[y + 1], clip)
+                e = min(rv * nb_[y], clip)
+                v = (((a * _HALF) + b * _HALF) + c * _HALF) + e * _HALF
+                dst[y] = v * wr[y]
+                t0[y] += a * _TEXTURE_WEIGHT
+                t1[y] += b * _TEXTURE_WEIGHT
+                t2[y] += c * _TEXTURE_WEIGHT
+                t3[y] += e * _TEXTURE_WEIGHT
+    for o in range(n_orients):
+        for x in range(wb):
+            rr = r2v[o, x]
+            na = nm[x + 1]
+            nb_ = nm[x]
+            wr = wt[x]
+            dst = out[n2 + o, x]
+            for y in range(hb):
+                rv = rr[y]
+                a = min(rv * na[y + 1], clip)
+                b = min(rv * na[y], clip)
+                c = min(rv * nb_[y + 1], clip)
+                e = min(rv * nb_[y], clip)
+                v = (((a * _HALF) + b * _HALF) + c * _HALF) + e * _HALF
+                dst[y] = v * wr[y]
+    for k in range(4):
+        for x in range(wb):
+            t = out[tex + k, x]
+            wr = wt[x]
+            for y in range(hb):
+                t[y] = t[y] * wr[y]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _fhog_into(planar, obins, bin_size, n_orients, clip, approx, res, sc, window,
+               cxy=False):  # pragma: no cover - numba
     """fHOG of a (C, H, W) float32 image into ``res`` (H // bin, W // bin, 3 * n_orients + 4), with the
     scratch of :func:`_fhog_scratch`; multiplied by the float32 ``window`` (H // bin, W // bin) unless
-    it is empty."""
+    it is empty. With ``cxy``, ``res`` is (3 * n_orients + 4, W // bin, H // bin) (the histograms' own
+    order: no transpose) and ``window`` the (W // bin, H // bin) transposed window, never empty."""
     bm2, bgx, bgy, mag, ori, rows, irow, r1, r2, out = sc
     d, h, w = planar.shape
     hb = h // bin_size
@@ -553,6 +611,9 @@ def _fhog_into(planar, obins, bin_size, n_orients, clip, approx, res, sc, window
     for i in range(nbo):
         r2[i] = r1[i] + r1[i + nbo]
     nmat = _norm_matrix(r2, n_orients, hb, wb, bin_size)
+    if cxy:
+        _normalise_windowed(res, r1, r2, nmat, hb, wb, n_orients, clip, window)
+        return
     out[3 * n_orients:] = _ZERO
     _normalise(out, r1, r2, nmat, hb, wb, n_orients, clip)
     n_out = 3 * n_orients + 4
@@ -621,14 +682,15 @@ def _to_planar(arr):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _fhog_stack_kernel(stack, obins, bin_size, n_orients, clip, approx, out, window):  # pragma: no cover
+def _fhog_stack_kernel(stack, obins, bin_size, n_orients, clip, approx, out, window,
+                       cxy=False):  # pragma: no cover - numba
     """:func:`_fhog_kernel` of every (H, W, D) image of ``stack`` into ``out[n]`` (one planar buffer)."""
     n, h, w, d = stack.shape
     planar = np.empty((d, h, w), dtype=np.float32)
     sc = _fhog_scratch(h, w, bin_size, n_orients)
     for i in range(n):
         _deinterleave(stack[i], planar)
-        _fhog_into(planar, obins, bin_size, n_orients, clip, approx, out[i], sc, window)
+        _fhog_into(planar, obins, bin_size, n_orients, clip, approx, out[i], sc, window, cxy)
 
 
 def fhog_stack(
@@ -640,6 +702,7 @@ def fhog_stack(
     approx_rsqrt: bool | None = None,
     out: np.ndarray | None = None,
     window: np.ndarray | None = None,
+    layout: str = "yxc",
 ) -> np.ndarray:
     """:func:`fhog` of each image of an (N, H, W, D) uint8 or float32 stack in one compiled call.
 
@@ -647,7 +710,14 @@ def fhog_stack(
     identical to calling :func:`fhog` on every ``stack[i]``, times ``window`` ((H // cell_size,
     W // cell_size) float32, the same float32 products as ``feat * window[:, :, None]``) if given.
     Values must be finite (not checked).
+
+    ``layout="cxy"`` keeps the histograms' own memory order, (N, C, W // cell_size, H // cell_size),
+    which saves the transpose to channels-last: ``out`` (if given) has that shape, and the result is
+    the same values as a (N, H // cell_size, W // cell_size, C) strided view of it (FFTs take it as is).
     """
+    if layout not in ("yxc", "cxy"):
+        raise ValueError(f"fhog_stack layout must be 'yxc' or 'cxy', got {layout!r}")
+    cxy = layout == "cxy"
     arr = np.asarray(stack)
     if arr.ndim != 4 or arr.shape[3] < 1 or arr.shape[1] < 2 or arr.shape[2] < 2:
         raise BadFrameError(f"fhog_stack needs an (N, H, W, C) stack of images >= 2x2, got {arr.shape}")
@@ -657,24 +727,29 @@ def fhog_stack(
         raise BadFrameError(f"fhog cell_size must be a positive integer, got {cell_size!r}")
     cell = int(cell_size)
     shape = (arr.shape[0], arr.shape[1] // cell, arr.shape[2] // cell, fhog_num_channels(int(n_orients)))
+    mem_shape = (shape[0], shape[3], shape[2], shape[1]) if cxy else shape
     if out is None:
-        out = np.empty(shape, dtype=np.float32)
-    elif out.shape != shape or out.dtype != np.float32:
-        raise BadFrameError(f"fhog_stack out has shape {out.shape} {out.dtype}, expected {shape} float32")
+        out = np.empty(mem_shape, dtype=np.float32)
+    elif out.shape != mem_shape or out.dtype != np.float32 or not out.flags.c_contiguous:
+        raise BadFrameError(f"fhog_stack out has shape {out.shape} {out.dtype}, expected C-contiguous "
+                            f"{mem_shape} float32")
+    view = out.transpose(0, 3, 2, 1) if cxy else out
     if shape[1] == 0 or shape[2] == 0 or shape[0] == 0:
         out[...] = 0.0
-        return out
+        return view
     if window is None:
-        win = np.empty((0, 0), dtype=np.float32)
+        win = np.ones(shape[2:0:-1], dtype=np.float32) if cxy else np.empty((0, 0), dtype=np.float32)
     else:
         win = np.ascontiguousarray(window, dtype=np.float32)
         if win.shape != shape[1:3]:
             raise BadFrameError(f"fhog_stack window has shape {win.shape}, expected {shape[1:3]}")
+        if cxy:
+            win = np.ascontiguousarray(win.T)
     approx = SSE_APPROX_AVAILABLE if approx_rsqrt is None else bool(approx_rsqrt)
     n_or = int(n_orients)
     table = _bins_table(n_or)
-    _fhog_stack_kernel(np.ascontiguousarray(arr), table, cell, n_or, np.float32(clip), approx, out, win)
-    return out
+    _fhog_stack_kernel(np.ascontiguousarray(arr), table, cell, n_or, np.float32(clip), approx, out, win, cxy)
+    return view
 
 
 def as_planar_float32(patch: np.ndarray) -> np.ndarray:

@@ -154,8 +154,13 @@ class BACF(Tracker):
             side = tuple(int(v) for v in self.sz)
             depth = 1 if self._gray else frame.shape[2]
             self._patches = np.empty((n,) + side + (depth,), dtype=np.uint8)
-            self._feat = np.empty((n, side[0] // cell, side[1] // cell, fhog_num_channels(orients)),
-                                  dtype=np.float32)
+            feat_hw = (side[0] // cell, side[1] // cell)
+            n_ch = fhog_num_channels(orients)
+            # fHOG in its own (C, W, H) memory order when it needs no crop: the FFTs read the strided
+            # (H, W, C) view as they read a contiguous array (the same bits), and fHOG skips a transpose
+            self._feat_cxy = feat_hw == self.use_sz
+            self._feat = (np.empty((n, n_ch, feat_hw[1], feat_hw[0]), dtype=np.float32) if self._feat_cxy
+                          else np.empty((n,) + feat_hw + (n_ch,), dtype=np.float32))
             self._sizes = np.empty((n, 2), dtype=np.int64)
             self._todo = np.ones(n, dtype=np.bool_)
             self._window2d = np.ascontiguousarray(self.window[:, :, 0])
@@ -205,9 +210,9 @@ class BACF(Tracker):
             for s in range(n):
                 patches[s] = extract_patch(image, self.pos, sizes[s], out_sz, fast=True, backend=c.resize)
         h, w = self.use_sz
-        if self._feat.shape[1:3] == (h, w):  # the window product inside the compiled call
+        if self._feat_cxy:  # the window product inside the compiled call
             return fhog_stack(patches, self.cell, c.hog_orients, c.hog_clip, out=self._feat[:n],
-                              window=self._window2d)
+                              window=self._window2d, layout="cxy")
         feat = fhog_stack(patches, self.cell, c.hog_orients, c.hog_clip, out=self._feat[:n])
         feat = feat[:, :h, :w]
         feat *= self.window
