@@ -156,3 +156,18 @@ def test_sum_xx_kernel_has_the_einsum_bits(channels: int) -> None:
     xf = (rng.standard_normal((13, 8, channels)) + 1j * rng.standard_normal((13, 8, channels)))
     xf = (xf * rng.uniform(1e-3, 1e3, (13, 8, 1))).astype(np.complex64)
     assert np.array_equal(sum_xx(xf).view(np.uint32), sum_xx_einsum(xf).view(np.uint32))
+
+
+def test_train_bacf_workspace_gives_the_same_filter_and_is_checked() -> None:
+    from adtrack.cf.admm import train_bacf
+
+    rng = np.random.default_rng(13)
+    xf = rfft2(rng.standard_normal((14, 12, 3))).astype(np.complex64)
+    yf = rfft2(gaussian_label_2d((14, 12), 1.5)).astype(np.complex64)
+    want = train_bacf(xf, yf, (14, 12), (4, 5))
+    workspace = tuple(np.full_like(xf, np.nan) for _ in range(4))  # stale contents must not matter
+    got = train_bacf(xf, yf, (14, 12), (4, 5), workspace=workspace)
+    assert got is workspace[0]
+    assert np.array_equal(got.view(np.uint32), want.view(np.uint32))
+    with pytest.raises(ValueError, match="workspace"):
+        train_bacf(xf, yf, (14, 12), (4, 5), workspace=workspace[:3])

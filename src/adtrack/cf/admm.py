@@ -146,12 +146,18 @@ def train_bacf(
     settings: ADMMSettings = ADMMSettings(),
     half: bool = True,
     fast: bool = True,
+    workspace: tuple[np.ndarray, ...] | None = None,
 ) -> np.ndarray:
     """Train a BACF filter from zero (g = h = l = 0) and return ``g_f`` (what the tracker detects with).
 
     With ``fast``, half spectra take a fused path (numba G/L steps, H step as partial DFTs over the
     filter support, :class:`SupportTransform`); it computes the same steps as :func:`g_step`,
     :func:`h_step`, :func:`l_step` up to rounding. ``fast=False`` runs those plain numpy steps.
+
+    ``workspace`` (fast path): four C-contiguous arrays of ``model_xf``'s shape and dtype that hold g,
+    q, h and l, the first returned as ``g_f``. A tracker passes the same ones every frame: fresh
+    arrays of this size are returned to the OS when freed, and faulting their pages in again cost
+    as much as the steps themselves.
     """
     T = float(size_hw[0] * size_hw[1])
     s_xx = sum_xx(model_xf)
@@ -162,10 +168,13 @@ def train_bacf(
             return np.zeros_like(xf)
         # h = l = 0 at the start: the first G step and L update take them as zeros without reading,
         # so none of these buffers needs clearing
-        g_f = np.empty_like(xf)
-        q = np.empty_like(xf)
-        h_f = np.empty_like(xf)
-        l_f = np.empty_like(xf)
+        if workspace is None:
+            workspace = tuple(np.empty_like(xf) for _ in range(4))
+        elif len(workspace) != 4 or any(b.shape != xf.shape or b.dtype != xf.dtype or not b.flags.c_contiguous
+                                        for b in workspace):
+            raise ValueError(f"train_bacf workspace must be 4 C-contiguous {xf.dtype} arrays of shape "
+                             f"{xf.shape}")
+        g_f, q, h_f, l_f = workspace
         crop = support_transform(size_hw, support_hw, xf.dtype)
         yf = np.ascontiguousarray(yf, dtype=xf.dtype)
         for it in range(settings.iterations):

@@ -165,11 +165,13 @@ class BACF(Tracker):
             self._todo = np.ones(n, dtype=np.bool_)
             self._window2d = np.ascontiguousarray(self.window[:, :, 0])
         self.model_xf = self._train_sample(frame[:, :, :1] if self._gray else frame)
+        self._admm_ws = tuple(np.empty_like(self.model_xf) for _ in range(4)) if c.fast else None
         self._train()
 
     def _train(self) -> None:
+        # fast: the same buffers every frame (g_f, the first, is only read by the next detection)
         self.g_f = admm.train_bacf(self.model_xf, self.yf, self.use_sz, self.small_filter_sz, self.admm,
-                                   fast=self.config.fast)
+                                   fast=self.config.fast, workspace=self._admm_ws)
 
     # -- per frame -------------------------------------------------------------------------------
     def _windowed_features(self, patch: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
