@@ -112,6 +112,24 @@ def _pixel_sums2_more(typingctx, dst0, dst1, dst_off, src0, src1, offs, wts):
 
 
 @intrinsic
+def _pixel_sums4(typingctx, dst0, dst1, dst2, dst3, dst_off, src0, src1, src2, src3, offs, wts):
+    """:func:`_pixel_sums2` for four rows: the table values are read once for all four."""
+    dsts, srcs = (dst0, dst1, dst2, dst3), (src0, src1, src2, src3)
+    if not _pixel_sums_types(dsts, dst_off, srcs, offs, wts):
+        return None
+    return types.void(*dsts, dst_off, *srcs, offs, wts), _pixel_sums_codegen(4)
+
+
+@intrinsic
+def _pixel_sums4_more(typingctx, dst0, dst1, dst2, dst3, dst_off, src0, src1, src2, src3, offs, wts):
+    """:func:`_pixel_sums4` continuing the sums already in ``dst``."""
+    dsts, srcs = (dst0, dst1, dst2, dst3), (src0, src1, src2, src3)
+    if not _pixel_sums_types(dsts, dst_off, srcs, offs, wts):
+        return None
+    return types.void(*dsts, dst_off, *srcs, offs, wts), _pixel_sums_codegen(4, True)
+
+
+@intrinsic
 def _vresize8(typingctx, h0, h1, b0, b1, out, i, o):
     """``out[o:o + 8] = min((((h0 >> 4) * b0 >> 16) + ((h1 >> 4) * b1 >> 16) + 2) >> 2, 255)`` over
     ``h0[i:i + 8]``, ``h1[i:i + 8]`` in 8 int32 lanes (the products stay below 2**31: h >> 4 <= 32640
@@ -387,6 +405,49 @@ def _area_hsum3(f0, f1, ip, wp, h0, h1):  # pragma: no cover - numba
 
 
 @numba.njit(cache=True)
+def _area_hsum3x4(f, ip, wp, h):  # pragma: no cover - numba
+    """:func:`_area_hsum3` of four 3-channel rows ``f[0..3]`` into ``h[0..3]`` (fewer table reads per
+    term); each row's sums are the same operations in the same order."""
+    f0, f1, f2, f3 = f
+    h0, h1, h2, h3 = h
+    dw, k = ip.shape
+    if k == 1:
+        for d in range(dw):
+            _pixel_sums4(h0, h1, h2, h3, 3 * d, f0, f1, f2, f3, (ip[d, 0],), (wp[d, 0],))
+    elif k == 2:
+        for d in range(dw):
+            _pixel_sums4(h0, h1, h2, h3, 3 * d, f0, f1, f2, f3, (ip[d, 0], ip[d, 1]), (wp[d, 0], wp[d, 1]))
+    elif k == 3:
+        for d in range(dw):
+            _pixel_sums4(h0, h1, h2, h3, 3 * d, f0, f1, f2, f3, (ip[d, 0], ip[d, 1], ip[d, 2]),
+                         (wp[d, 0], wp[d, 1], wp[d, 2]))
+    elif k == 4:
+        for d in range(dw):
+            _pixel_sums4(h0, h1, h2, h3, 3 * d, f0, f1, f2, f3, (ip[d, 0], ip[d, 1], ip[d, 2], ip[d, 3]),
+                         (wp[d, 0], wp[d, 1], wp[d, 2], wp[d, 3]))
+    else:  # long runs: 4 terms at a time, then the rest, pixel by pixel
+        for d in range(dw):
+            o = 3 * d
+            _pixel_sums4(h0, h1, h2, h3, o, f0, f1, f2, f3, (ip[d, 0], ip[d, 1], ip[d, 2], ip[d, 3]),
+                         (wp[d, 0], wp[d, 1], wp[d, 2], wp[d, 3]))
+            j = 4
+            while j + 4 <= k:
+                _pixel_sums4_more(h0, h1, h2, h3, o, f0, f1, f2, f3,
+                                  (ip[d, j], ip[d, j + 1], ip[d, j + 2], ip[d, j + 3]),
+                                  (wp[d, j], wp[d, j + 1], wp[d, j + 2], wp[d, j + 3]))
+                j += 4
+            r = k - j
+            if r == 3:
+                _pixel_sums4_more(h0, h1, h2, h3, o, f0, f1, f2, f3, (ip[d, j], ip[d, j + 1], ip[d, j + 2]),
+                                  (wp[d, j], wp[d, j + 1], wp[d, j + 2]))
+            elif r == 2:
+                _pixel_sums4_more(h0, h1, h2, h3, o, f0, f1, f2, f3, (ip[d, j], ip[d, j + 1]),
+                                  (wp[d, j], wp[d, j + 1]))
+            elif r == 1:
+                _pixel_sums4_more(h0, h1, h2, h3, o, f0, f1, f2, f3, (ip[d, j],), (wp[d, j],))
+
+
+@numba.njit(cache=True)
 def _area_vstep(acc, h, dst, emit, beta):  # pragma: no cover - numba
     """2.4.2's vertical step for one source row's sums ``h``: accumulate, or emit the output row ``dst``
     (weight ``1 - beta`` for this row, ``beta`` carried into the next)."""
@@ -430,24 +491,28 @@ def _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, scale
         ip, wp = _pixel_table(start[:1], si, alpha, 0, cn)
         ie, we, outs, count = _element_table(start, si, alpha, dw, cn)
     dense = count.size > 0 and 3 * count[0] > width  # a third pass over most elements: fuse it
-    f0 = np.zeros(sw * cn + 1, dtype=np.float32)  # one element of slack for the 4-lane loads
-    f1 = np.zeros(sw * cn + 1, dtype=np.float32)
-    h0 = np.zeros(width + 1, dtype=np.float32)
-    h1 = np.zeros(width + 1, dtype=np.float32)
+    # one element of slack for the 4-lane loads; 3-channel rows go four (or two) at a time
+    f = (np.zeros(sw * cn + 1, dtype=np.float32), np.zeros(sw * cn + 1, dtype=np.float32),
+         np.zeros(sw * cn + 1, dtype=np.float32), np.zeros(sw * cn + 1, dtype=np.float32))
+    h = (np.zeros(width + 1, dtype=np.float32), np.zeros(width + 1, dtype=np.float32),
+         np.zeros(width + 1, dtype=np.float32), np.zeros(width + 1, dtype=np.float32))
     acc = np.zeros(width, dtype=np.float32)
     scale_y_f = np.float32(sh) / np.float32(dh)
     zero = np.float32(0.0)
     cur_dy = 0
     sy = 0
     while sy < sh and cur_dy < dh:  # past the last output row 2.4.2 keeps nothing
-        n_rows = 2 if packed and sy + 1 < sh else 1
-        _load_row(flat, min(max(top + sy, 0), bh - 1) * rs, ps, bw, cn, left, sw, f0)
-        if n_rows == 2:
-            _load_row(flat, min(max(top + sy + 1, 0), bh - 1) * rs, ps, bw, cn, left, sw, f1)
+        n_rows = 1
         if packed:
-            _area_hsum3(f0, f1, ip, wp, h0, h1)
+            n_rows = 4 if sy + 3 < sh else (2 if sy + 1 < sh else 1)
+        for t in range(n_rows):
+            _load_row(flat, min(max(top + sy + t, 0), bh - 1) * rs, ps, bw, cn, left, sw, f[t])
+        if n_rows == 4:
+            _area_hsum3x4(f, ip, wp, h)
+        elif packed:
+            _area_hsum3(f[0], f[1], ip, wp, h[0], h[1])
         else:
-            _area_hsum(f0, ie, we, outs, count, dense, h0[:width])
+            _area_hsum(f[0], ie, we, outs, count, dense, h[0][:width])
         for t in range(n_rows):
             row = sy + t
             edge = np.float32(cur_dy + 1) * scale_y_f
@@ -455,7 +520,7 @@ def _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, scale
             if emit and cur_dy >= dh:
                 break
             beta = max(np.float32(row + 1) - edge, zero)
-            _area_vstep(acc, h0 if t == 0 else h1, out[cur_dy * width:(cur_dy + 1) * width], emit, beta)
+            _area_vstep(acc, h[t], out[cur_dy * width:(cur_dy + 1) * width], emit, beta)
             if emit:
                 cur_dy += 1
         sy += n_rows
