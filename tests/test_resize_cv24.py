@@ -212,8 +212,7 @@ def test_many_replicates_crops_past_the_border(cn: int) -> None:
                          [((61, 83), (20, 24)), ((90, 70), (25, 19)), ((40, 40), (40, 37)),
                           ((300, 290), (37, 41)), ((190, 270), (27, 20)), ((131, 47), (12, 11))])
 def test_area_long_runs_and_unit_axis(shape_in: tuple, shape_out: tuple) -> None:
-    # factors above 3 (runs of 5 to 14 source pixels: the packed path in chunks of 4 terms, and the
-    # general path for 1 channel) and an axis kept at scale 1
+    # factors above 3 (runs of 5 to 14 source pixels per output pixel) and an axis kept at scale 1
     rng = np.random.default_rng(sum(shape_out))
     for cn in (3, 1):
         img = _image(rng, *shape_in, cn)
@@ -252,3 +251,20 @@ def test_two_and_four_channels_take_the_general_paths(cn: int) -> None:
     img = rng.integers(0, 256, (47, 53, cn), dtype=np.uint8)
     np.testing.assert_array_equal(resize_cv24(img, (30, 35), area=True), _ref_area(img, 30, 35))
     np.testing.assert_array_equal(resize_cv24(img, (60, 70), area=False), _ref_linear(img, 60, 70))
+
+
+@pytest.mark.parametrize("cn", [1, 3])
+def test_area_row_blocks_tiles_and_in_place_reads(cn: int) -> None:
+    # The kernel reduces 16 source rows per vector lane set, 16 output elements per tile, and reads crops
+    # inside the frame in place (64 columns per step, past the crop's end): sizes around those
+    # multiples, crops ending at the frame's last row and column, or at its first, and a frame whose
+    # rows have no spare bytes after the crop.
+    rng = np.random.default_rng(40 + cn)
+    frame = _image(rng, 70, 90, 3)
+    base = frame if cn == 3 else np.ascontiguousarray(frame[:, :, :1])
+    for (h, w), (dh, dw) in (((17, 65), (8, 21)), ((16, 64), (15, 17)), ((33, 48), (16, 16)),
+                             ((70, 90), (23, 29)), ((31, 80), (5, 33)), ((48, 21), (47, 20))):
+        for top, left in ((70 - h, 90 - w), (0, 0), (rng.integers(0, 71 - h), rng.integers(0, 91 - w))):
+            patch = np.ascontiguousarray(base[top:top + h, left:left + w])
+            got = resize_cv24_crop(base, int(top), int(left), (h, w), (dh, dw), True)
+            np.testing.assert_array_equal(got, _ref_area(patch, dh, dw), err_msg=str((h, w, top, left)))

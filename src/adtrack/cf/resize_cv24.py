@@ -28,6 +28,7 @@ import numba
 import numpy as np
 from llvmlite import ir
 from numba import types
+from numba.core import cgutils
 from numba.extending import intrinsic
 
 from ..errors import BadFrameError
@@ -44,89 +45,6 @@ def _lanes_ptr(context, builder, aryty, ary, idx, vec_t):
     """LLVM pointer to ``vec_t`` lanes starting at element ``idx`` (an intp value) of a 1-D array."""
     data = context.make_array(aryty)(context, builder, ary).data
     return builder.bitcast(builder.gep(data, [idx]), vec_t.as_pointer())
-
-
-def _pixel_sums_codegen(n_rows, accumulate=False):
-    """Codegen of :func:`_pixel_sums2` for ``n_rows`` rows sharing the table values: 4 lanes at a time,
-    ``((s[o0] * w0 + s[o1] * w1) + s[o2] * w2) + ...`` per lane with plain IEEE multiplies and adds
-    (no contraction), i.e. exactly the scalar expression of every lane."""
-
-    def codegen(context, builder, signature, args):
-        argtys = signature.args
-        dsts, srcs = args[:n_rows], args[n_rows + 1:2 * n_rows + 1]
-        offs, wts = args[2 * n_rows + 1], args[2 * n_rows + 2]
-        offs_t, wts_t = argtys[2 * n_rows + 1], argtys[2 * n_rows + 2]
-        vec_t = ir.VectorType(ir.FloatType(), 4)
-        zero32 = ir.Constant(ir.IntType(32), 0)
-        bcast = ir.Constant(ir.VectorType(ir.IntType(32), 4), [0, 0, 0, 0])
-        do = context.cast(builder, args[n_rows], argtys[n_rows], types.intp)
-        if accumulate:  # continue the sums stored in dst (a float32 store and load are exact)
-            sums = [builder.load(_lanes_ptr(context, builder, argtys[r], dsts[r], do, vec_t), align=4)
-                    for r in range(n_rows)]
-        else:
-            sums = [None] * n_rows
-        for k in range(len(offs_t)):
-            o = context.cast(builder, builder.extract_value(offs, k), offs_t.dtype, types.intp)
-            w = context.cast(builder, builder.extract_value(wts, k), wts_t.dtype, types.float32)
-            wv = builder.insert_element(ir.Constant(vec_t, None), w, zero32)
-            wv = builder.shuffle_vector(wv, wv, bcast)
-            for r in range(n_rows):
-                ptr = _lanes_ptr(context, builder, argtys[n_rows + 1 + r], srcs[r], o, vec_t)
-                v = builder.load(ptr, align=4)
-                t = builder.fmul(v, wv)
-                sums[r] = t if sums[r] is None else builder.fadd(sums[r], t)
-        for r in range(n_rows):
-            builder.store(sums[r], _lanes_ptr(context, builder, argtys[r], dsts[r], do, vec_t), align=4)
-        return context.get_dummy_value()
-
-    return codegen
-
-
-def _pixel_sums_types(dsts, do, srcs, offs, wts):
-    arrays = dsts + srcs
-    if not all(isinstance(a, types.Array) and a.ndim == 1 and a.layout == "C" for a in arrays):
-        return False
-    if any(a.dtype != types.float32 for a in arrays):
-        return False
-    return (isinstance(offs, types.UniTuple) and isinstance(wts, types.UniTuple) and len(offs) == len(wts)
-            and isinstance(offs.dtype, types.Integer) and isinstance(do, types.Integer))
-
-
-@intrinsic
-def _pixel_sums2(typingctx, dst0, dst1, dst_off, src0, src1, offs, wts):
-    """``dst[dst_off + c] = sum_k src[offs[k] + c] * wts[k]`` (terms in order) for c < 4 and the two rows
-    (``src0`` into ``dst0``, ``src1`` into ``dst1``), one 4-lane vector op per term and row; float32
-    1-D arrays, bounds not checked. For 3-channel rows the 4th lane is the next pixel's: the stores
-    of increasing pixels overwrite it."""
-    if not _pixel_sums_types((dst0, dst1), dst_off, (src0, src1), offs, wts):
-        return None
-    return types.void(dst0, dst1, dst_off, src0, src1, offs, wts), _pixel_sums_codegen(2)
-
-
-@intrinsic
-def _pixel_sums2_more(typingctx, dst0, dst1, dst_off, src0, src1, offs, wts):
-    """:func:`_pixel_sums2` continuing the sums already in ``dst`` (the next terms of longer runs)."""
-    if not _pixel_sums_types((dst0, dst1), dst_off, (src0, src1), offs, wts):
-        return None
-    return types.void(dst0, dst1, dst_off, src0, src1, offs, wts), _pixel_sums_codegen(2, True)
-
-
-@intrinsic
-def _pixel_sums4(typingctx, dst0, dst1, dst2, dst3, dst_off, src0, src1, src2, src3, offs, wts):
-    """:func:`_pixel_sums2` for four rows: the table values are read once for all four."""
-    dsts, srcs = (dst0, dst1, dst2, dst3), (src0, src1, src2, src3)
-    if not _pixel_sums_types(dsts, dst_off, srcs, offs, wts):
-        return None
-    return types.void(*dsts, dst_off, *srcs, offs, wts), _pixel_sums_codegen(4)
-
-
-@intrinsic
-def _pixel_sums4_more(typingctx, dst0, dst1, dst2, dst3, dst_off, src0, src1, src2, src3, offs, wts):
-    """:func:`_pixel_sums4` continuing the sums already in ``dst``."""
-    dsts, srcs = (dst0, dst1, dst2, dst3), (src0, src1, src2, src3)
-    if not _pixel_sums_types(dsts, dst_off, srcs, offs, wts):
-        return None
-    return types.void(*dsts, dst_off, *srcs, offs, wts), _pixel_sums_codegen(4, True)
 
 
 @intrinsic
@@ -276,197 +194,243 @@ def _load_row(flat, rowbase, ps, bw, cn, left, sw, buf):  # pragma: no cover - n
             buf[x * cn + c] = flat[last + c]
 
 
+# source rows per vector: one AVX-512 register of float32 (LLVM splits the vectors on other CPUs)
+_LANES = 16
+
+
+def _perfect_shuffle_rounds(builder, rows, lo_mask, hi_mask):
+    """Transpose of 16 vectors by 4 rounds of perfect shuffles: ``new[2i], new[2i + 1]`` = the low and
+    high interleaves of ``old[i]`` and ``old[i + 8]`` (lane blocks of 16 transposed independently)."""
+    half = len(rows) // 2
+    for _ in range(4):
+        rows = [builder.shuffle_vector(rows[i], rows[i + half], m)
+                for i in range(half) for m in (lo_mask, hi_mask)]
+    return rows
+
+
+def _interleave_masks(n, block):
+    """Low and high interleave masks of two ``n``-lane vectors within each ``block`` of lanes."""
+    i32 = ir.IntType(32)
+    lo, hi = [], []
+    for b0 in range(0, n, block):
+        for m in range(block // 2):
+            lo += [b0 + m, n + b0 + m]
+            hi += [b0 + block // 2 + m, n + b0 + block // 2 + m]
+    return ir.Constant(ir.VectorType(i32, n), lo), ir.Constant(ir.VectorType(i32, n), hi)
+
+
+def _array_data(context, builder, aryty, ary):
+    return context.make_array(aryty)(context, builder, ary).data
+
+
+def _vec_ptr(builder, data, idx, vec_t):
+    return builder.bitcast(builder.gep(data, [idx]), vec_t.as_pointer())
+
+
+@intrinsic
+def _transpose_rows_u8(typingctx, src, starts, cols, n_groups):
+    """Element-major copy of 16 uint8 rows: ``cols[16 * e + r] = src[starts[r] + e]`` for
+    ``e < 64 * n_groups``, 64 columns of the 16 rows per step (bounds not checked)."""
+    def u8(a):
+        return isinstance(a, types.Array) and a.dtype == types.uint8 and a.ndim == 1 and a.layout == "C"
+    if not (u8(src) and u8(cols) and starts == types.Array(types.int64, 1, "C")
+            and isinstance(n_groups, types.Integer)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        at = signature.args
+        src = _array_data(context, builder, at[0], args[0])
+        dst = _array_data(context, builder, at[2], args[2])
+        stp = _array_data(context, builder, at[1], args[1])
+        ng = context.cast(builder, args[3], at[3], types.intp)
+        intp_t = ng.type
+        starts_v = [builder.load(builder.gep(stp, [intp_t(r)])) for r in range(16)]
+        v64 = ir.VectorType(ir.IntType(8), 64)
+        v16 = ir.VectorType(ir.IntType(8), 16)
+        lo, hi = _interleave_masks(64, 16)
+        parts = [ir.Constant(ir.VectorType(ir.IntType(32), 16), list(range(16 * t, 16 * t + 16)))
+                 for t in range(4)]
+        with cgutils.for_range(builder, ng) as loop:
+            e0 = builder.mul(loop.index, intp_t(64))
+            rows_v = [builder.load(_vec_ptr(builder, src, builder.add(starts_v[r], e0), v64),
+                                   align=1) for r in range(16)]
+            cols_v = _perfect_shuffle_rounds(builder, rows_v, lo, hi)
+            base = builder.mul(e0, intp_t(16))
+            for t in range(4):  # lane block t of column vector i holds column 16 t + i
+                for i in range(16):
+                    v = builder.shuffle_vector(cols_v[i], cols_v[i], parts[t])
+                    pos = builder.add(base, intp_t(16 * (16 * t + i)))
+                    builder.store(v, _vec_ptr(builder, dst, pos, v16), align=1)
+        return context.get_dummy_value()
+
+    return types.void(src, starts, cols, n_groups), codegen
+
+
+@intrinsic
+def _lane_sums(typingctx, cols, offs, wts, base, k, dest, first, count, sums):
+    """``sums[16 x + r] = ((c[o0 + r] * w0 + c[o1 + r] * w1) + ...)`` for the ``count`` elements
+    ``x = dest[first + i]`` whose runs have ``k`` terms ``o = offs[base + i * k + j]``,
+    ``w = wts[base + i * k + j]``, ``c`` the uint8 ``cols`` converted to float32: 16 source rows per
+    vector op, each lane the scalar expression of its row."""
+    i32a = types.Array(types.int32, 1, "C")
+    f32a = types.Array(types.float32, 1, "C")
+    if (cols != types.Array(types.uint8, 1, "C") or offs != i32a or wts != f32a or dest != i32a
+            or sums != f32a or not all(isinstance(v, types.Integer) for v in (base, k, first, count))):
+        return None
+
+    def codegen(context, builder, signature, args):
+        at = signature.args
+        src = _array_data(context, builder, at[0], args[0])
+        off = _array_data(context, builder, at[1], args[1])
+        wt = _array_data(context, builder, at[2], args[2])
+        tb, kk, e0, n = (context.cast(builder, args[i], at[i], types.intp) for i in (3, 4, 6, 7))
+        dp = _array_data(context, builder, at[5], args[5])
+        dst = _array_data(context, builder, at[8], args[8])
+        intp_t = kk.type
+        vf = ir.VectorType(ir.FloatType(), 16)
+        v8 = ir.VectorType(ir.IntType(8), 16)
+        zero_mask = ir.Constant(ir.VectorType(ir.IntType(32), 16), [0] * 16)
+        acc = cgutils.alloca_once(builder, vf)
+        acc2 = cgutils.alloca_once(builder, vf)
+
+        def term(j):
+            o = builder.sext(builder.load(builder.gep(off, [j])), intp_t)
+            w = builder.load(builder.gep(wt, [j]))
+            wv = builder.insert_element(ir.Constant(vf, None), w, ir.Constant(ir.IntType(32), 0))
+            wv = builder.shuffle_vector(wv, wv, zero_mask)
+            v = builder.uitofp(builder.load(_vec_ptr(builder, src, o, v8), align=1), vf)
+            return builder.fmul(v, wv)
+
+        def store(a, i):
+            x = builder.sext(builder.load(builder.gep(dp, [builder.add(e0, i)])), intp_t)
+            builder.store(builder.load(a), _vec_ptr(builder, dst, builder.mul(x, intp_t(16)), vf), align=4)
+
+        # two elements' chains interleaved (the latency of one chain of adds is not hidden otherwise)
+        n2 = builder.mul(builder.sdiv(n, intp_t(2)), intp_t(2))
+        with cgutils.for_range(builder, builder.sdiv(n, intp_t(2))) as loop:
+            i = builder.mul(loop.index, intp_t(2))
+            j0 = builder.add(tb, builder.mul(i, kk))
+            j1 = builder.add(j0, kk)
+            builder.store(term(j0), acc)
+            builder.store(term(j1), acc2)
+            with cgutils.for_range(builder, kk, start=intp_t(1)) as inner:
+                t = term(builder.add(j0, inner.index))
+                builder.store(builder.fadd(builder.load(acc), t), acc)
+                t = term(builder.add(j1, inner.index))
+                builder.store(builder.fadd(builder.load(acc2), t), acc2)
+            store(acc, i)
+            store(acc2, builder.add(i, intp_t(1)))
+        with cgutils.for_range(builder, n, start=n2) as loop:
+            j0 = builder.add(tb, builder.mul(loop.index, kk))
+            builder.store(term(j0), acc)
+            with cgutils.for_range(builder, kk, start=intp_t(1)) as inner:
+                t = term(builder.add(j0, inner.index))
+                builder.store(builder.fadd(builder.load(acc), t), acc)
+            store(acc, loop.index)
+        return context.get_dummy_value()
+
+    return types.void(cols, offs, wts, base, k, dest, first, count, sums), codegen
+
+
+@intrinsic
+def _lane_vsteps(typingctx, sums, acc, n_tiles, n_full, n_rows, emit, mul, carry, dst_row, out, tail):
+    """2.4.2's vertical step for ``n_rows`` (<= 16) source rows whose sums are element-major
+    (``sums[16 x + r]``), 16 elements at a time: each 16x16 tile is transposed in registers, then for
+    row ``r`` ``v = acc + h * mul[r]`` is computed and either kept as ``acc`` (``emit[r] == 0``) or
+    stored as :func:`_round_u8` into ``out[dst_row[r]:]``, ``acc`` restarting at ``h * carry[r]``.
+    ``mul`` is 1 except for a split row (``h * 1`` and ``h * 0`` are exact, so the rows that 2.4.2 adds
+    whole get its sums). Tiles from ``n_full`` on (past the row's end) emit into ``tail[16 r:]``
+    instead; ``acc`` has ``16 * n_tiles`` elements."""
+    f32a = types.Array(types.float32, 1, "C")
+    i64a = types.Array(types.int64, 1, "C")
+    if (sums != f32a or acc != f32a or mul != f32a or carry != f32a or emit != i64a or dst_row != i64a
+            or out != types.Array(types.uint8, 1, "C") or tail != out):
+        return None
+
+    def codegen(context, builder, signature, args):
+        at = signature.args
+        src = _array_data(context, builder, at[0], args[0])
+        accp = _array_data(context, builder, at[1], args[1])
+        nt, nf, nr = (context.cast(builder, args[i], at[i], types.intp) for i in (2, 3, 4))
+        emitp, mulp, carp, rowp, outp, tailp = (_array_data(context, builder, at[i], args[i])
+                                                 for i in range(5, 11))
+        intp_t = nt.type
+        vf = ir.VectorType(ir.FloatType(), 16)
+        v8 = ir.VectorType(ir.IntType(8), 16)
+        vi = ir.VectorType(ir.IntType(32), 16)
+        zero_mask = ir.Constant(vi, [0] * 16)
+        fzero = ir.Constant(vf, [0.0] * 16)
+        f255 = ir.Constant(vf, [255.0] * 16)
+        magic = ir.Constant(vf, [float(2.0 ** 23)] * 16)
+        lo, hi = _interleave_masks(16, 16)
+
+        def splat(ptr, r):
+            w = builder.load(builder.gep(ptr, [intp_t(r)]))
+            wv = builder.insert_element(ir.Constant(vf, None), w, ir.Constant(ir.IntType(32), 0))
+            return builder.shuffle_vector(wv, wv, zero_mask)
+
+        with cgutils.for_range(builder, nt) as loop:
+            x0 = builder.mul(loop.index, intp_t(16))
+            full = builder.icmp_signed("<", loop.index, nf)
+            base = builder.mul(x0, intp_t(16))
+            tile = [builder.load(_vec_ptr(builder, src, builder.add(base, intp_t(16 * c)), vf), align=4)
+                    for c in range(16)]
+            rows_v = _perfect_shuffle_rounds(builder, tile, lo, hi)
+            a = builder.load(_vec_ptr(builder, accp, x0, vf), align=4)
+            for r in range(16):  # rows from n_rows on leave acc as it is
+                h = rows_v[r]
+                used = builder.icmp_signed("<", intp_t(r), nr)
+                v = builder.fadd(a, builder.fmul(h, splat(mulp, r)))
+                out_row = builder.icmp_signed("!=", builder.load(builder.gep(emitp, [intp_t(r)])), intp_t(0))
+                a_next = builder.select(out_row, builder.fmul(h, splat(carp, r)), v)
+                a = builder.select(used, a_next, a)
+                with builder.if_then(builder.and_(used, out_row)):
+                    u = builder.select(builder.fcmp_ordered("<", v, fzero), fzero, v)
+                    u = builder.select(builder.fcmp_ordered(">", u, f255), f255, u)
+                    u = builder.fsub(builder.fadd(u, magic), magic)
+                    b = builder.trunc(builder.fptosi(u, vi), v8)
+                    pos = builder.add(builder.load(builder.gep(rowp, [intp_t(r)])), x0)
+                    ptr = builder.select(full, _vec_ptr(builder, outp, pos, v8),
+                                         _vec_ptr(builder, tailp, intp_t(16 * r), v8))
+                    builder.store(b, ptr, align=1)
+            builder.store(a, _vec_ptr(builder, accp, x0, vf), align=4)
+        return context.get_dummy_value()
+
+    return types.void(sums, acc, n_tiles, n_full, n_rows, emit, mul, carry, dst_row, out, tail), codegen
+
+
 @numba.njit(cache=True)
-def _element_table(start, si, alpha, dw, cn):  # pragma: no cover - numba
-    """The area table as K terms per output element (pixel times channel): (K, dw * cn) offsets into the
-    float32 source row and weights, K the longest run; shorter runs are padded with weight 0 at their
-    last source pixel. ``s + f * 0`` is exactly ``s`` for these non-negative sums, so padded sums are
-    the 2.4.2 sums bit for bit. ``outs[k - 2, :count[k - 2]]`` lists the elements whose run has more
-    than k terms, for the passes k >= 2 that would mostly add padding."""
-    width = dw * cn
+def _lane_table(start, si, alpha, dw, cn):  # pragma: no cover - numba
+    """The area table per output element (pixel times channel), elements grouped by the length of
+    their run (so that no padding terms are added): group ``n`` lists ``count[n]`` elements
+    ``dest[first[n]:]`` whose terms, byte offsets ``16 * source element`` into the element-major rows
+    and float32 weights, are ``offs[base[n]:]``, ``wts[base[n]:]``, ``n`` per element."""
     k_max = 1
     for d in range(dw):
         k_max = max(k_max, start[d + 1] - start[d])
-    ie = np.empty((k_max, width), dtype=np.uint32)  # unsigned: the gathers skip the wraparound check
-    we = np.zeros((k_max, width), dtype=np.float32)
-    outs = np.empty((max(k_max - 2, 0), width), dtype=np.uint32)
-    count = np.zeros(max(k_max - 2, 0), dtype=np.int64)
+    count = np.zeros(k_max + 1, dtype=np.int64)
+    for d in range(dw):
+        count[start[d + 1] - start[d]] += cn
+    first = np.zeros(k_max + 1, dtype=np.int64)
+    base = np.zeros(k_max + 1, dtype=np.int64)
+    for n in range(1, k_max + 1):
+        first[n] = first[n - 1] + count[n - 1]
+        base[n] = base[n - 1] + count[n - 1] * (n - 1)
+    dest = np.empty(dw * cn, dtype=np.int32)
+    offs = np.empty(start[dw] * cn, dtype=np.int32)
+    wts = np.empty(start[dw] * cn, dtype=np.float32)
+    fill = np.zeros(k_max + 1, dtype=np.int64)
     for d in range(dw):
         k0 = start[d]
         n = start[d + 1] - k0
-        for k in range(k_max):
-            j = k0 + min(k, n - 1)
-            for c in range(cn):
-                x = d * cn + c
-                ie[k, x] = si[j] * cn + c
-                if k < n:
-                    we[k, x] = alpha[j]
-                    if k >= 2:
-                        outs[k - 2, count[k - 2]] = x
-                        count[k - 2] += 1
-    return ie, we, outs, count
-
-
-@numba.njit(cache=True)
-def _area_hsum(f, ie, we, outs, count, dense, h):  # pragma: no cover - numba
-    """One float32 source row's weighted sums per output element into ``h``, terms in 2.4.2's order.
-
-    2.4.2 adds the terms into a row buffer that is zero before each source row, in table order;
-    ``0 + t`` is exactly ``t``, so starting from the first term gives the same sums. The first two
-    (and, if ``dense``, the third) passes run fused over every element (padded); later passes only
-    over the elements of ``outs``, as the skipped padding terms would add exactly 0.
-    """
-    width = h.size
-    k_max = ie.shape[0]
-    i0 = ie[0]
-    w0 = we[0]
-    if k_max == 1:
-        for x in range(width):
-            h[x] = f[i0[x]] * w0[x]
-        return
-    i1 = ie[1]
-    w1 = we[1]
-    k_done = 2
-    if dense and k_max >= 3:
-        i2 = ie[2]
-        w2 = we[2]
-        for x in range(width):
-            v = f[i0[x]] * w0[x] + f[i1[x]] * w1[x]
-            h[x] = v + f[i2[x]] * w2[x]
-        k_done = 3
-    else:
-        for x in range(width):
-            h[x] = f[i0[x]] * w0[x] + f[i1[x]] * w1[x]
-    for k in range(k_done, k_max):
-        ik = ie[k]
-        wk = we[k]
-        ok = outs[k - 2]
-        for j in range(count[k - 2]):
-            x = ok[j]
-            h[x] = h[x] + f[ik[x]] * wk[x]
-
-
-@numba.njit(cache=True)
-def _pixel_table(start, si, alpha, dw, cn):  # pragma: no cover - numba
-    """The area table as K terms per output pixel: (dw, K) element offsets of the source pixels and
-    their weights, padded like :func:`_element_table`."""
-    k_max = 1
-    for d in range(dw):
-        k_max = max(k_max, start[d + 1] - start[d])
-    ip = np.empty((dw, k_max), dtype=np.int64)
-    wp = np.zeros((dw, k_max), dtype=np.float32)
-    for d in range(dw):
-        k0 = start[d]
-        n = start[d + 1] - k0
-        for k in range(k_max):
-            ip[d, k] = si[k0 + min(k, n - 1)] * cn
-            if k < n:
-                wp[d, k] = alpha[k0 + k]
-    return ip, wp
-
-
-@numba.njit(cache=True)
-def _area_hsum3(f0, f1, ip, wp, h0, h1):  # pragma: no cover - numba
-    """:func:`_area_hsum` of two 3-channel float32 rows, a pixel's 3 channels (and a 4th, overwritten
-    lane) per vector op; ``f`` and ``h`` have one element of slack past the row."""
-    dw, k = ip.shape
-    if k == 1:
-        for d in range(dw):
-            _pixel_sums2(h0, h1, 3 * d, f0, f1, (ip[d, 0],), (wp[d, 0],))
-    elif k == 2:
-        for d in range(dw):
-            _pixel_sums2(h0, h1, 3 * d, f0, f1, (ip[d, 0], ip[d, 1]), (wp[d, 0], wp[d, 1]))
-    elif k == 3:
-        for d in range(dw):
-            _pixel_sums2(h0, h1, 3 * d, f0, f1, (ip[d, 0], ip[d, 1], ip[d, 2]),
-                         (wp[d, 0], wp[d, 1], wp[d, 2]))
-    elif k == 4:
-        for d in range(dw):
-            _pixel_sums2(h0, h1, 3 * d, f0, f1, (ip[d, 0], ip[d, 1], ip[d, 2], ip[d, 3]),
-                         (wp[d, 0], wp[d, 1], wp[d, 2], wp[d, 3]))
-    else:  # long runs (decimation by more than ~3): 4 terms at a time, then the rest, pixel by pixel
-        for d in range(dw):
-            o = 3 * d
-            _pixel_sums2(h0, h1, o, f0, f1, (ip[d, 0], ip[d, 1], ip[d, 2], ip[d, 3]),
-                         (wp[d, 0], wp[d, 1], wp[d, 2], wp[d, 3]))
-            j = 4
-            while j + 4 <= k:
-                _pixel_sums2_more(h0, h1, o, f0, f1, (ip[d, j], ip[d, j + 1], ip[d, j + 2], ip[d, j + 3]),
-                                  (wp[d, j], wp[d, j + 1], wp[d, j + 2], wp[d, j + 3]))
-                j += 4
-            r = k - j
-            if r == 3:
-                _pixel_sums2_more(h0, h1, o, f0, f1, (ip[d, j], ip[d, j + 1], ip[d, j + 2]),
-                                  (wp[d, j], wp[d, j + 1], wp[d, j + 2]))
-            elif r == 2:
-                _pixel_sums2_more(h0, h1, o, f0, f1, (ip[d, j], ip[d, j + 1]), (wp[d, j], wp[d, j + 1]))
-            elif r == 1:
-                _pixel_sums2_more(h0, h1, o, f0, f1, (ip[d, j],), (wp[d, j],))
-
-
-@numba.njit(cache=True)
-def _area_hsum3x4(f, ip, wp, h):  # pragma: no cover - numba
-    """:func:`_area_hsum3` of four 3-channel rows ``f[0..3]`` into ``h[0..3]`` (fewer table reads per
-    term); each row's sums are the same operations in the same order."""
-    f0, f1, f2, f3 = f
-    h0, h1, h2, h3 = h
-    dw, k = ip.shape
-    if k == 1:
-        for d in range(dw):
-            _pixel_sums4(h0, h1, h2, h3, 3 * d, f0, f1, f2, f3, (ip[d, 0],), (wp[d, 0],))
-    elif k == 2:
-        for d in range(dw):
-            _pixel_sums4(h0, h1, h2, h3, 3 * d, f0, f1, f2, f3, (ip[d, 0], ip[d, 1]), (wp[d, 0], wp[d, 1]))
-    elif k == 3:
-        for d in range(dw):
-            _pixel_sums4(h0, h1, h2, h3, 3 * d, f0, f1, f2, f3, (ip[d, 0], ip[d, 1], ip[d, 2]),
-                         (wp[d, 0], wp[d, 1], wp[d, 2]))
-    elif k == 4:
-        for d in range(dw):
-            _pixel_sums4(h0, h1, h2, h3, 3 * d, f0, f1, f2, f3, (ip[d, 0], ip[d, 1], ip[d, 2], ip[d, 3]),
-                         (wp[d, 0], wp[d, 1], wp[d, 2], wp[d, 3]))
-    else:  # long runs: 4 terms at a time, then the rest, pixel by pixel
-        for d in range(dw):
-            o = 3 * d
-            _pixel_sums4(h0, h1, h2, h3, o, f0, f1, f2, f3, (ip[d, 0], ip[d, 1], ip[d, 2], ip[d, 3]),
-                         (wp[d, 0], wp[d, 1], wp[d, 2], wp[d, 3]))
-            j = 4
-            while j + 4 <= k:
-                _pixel_sums4_more(h0, h1, h2, h3, o, f0, f1, f2, f3,
-                                  (ip[d, j], ip[d, j + 1], ip[d, j + 2], ip[d, j + 3]),
-                                  (wp[d, j], wp[d, j + 1], wp[d, j + 2], wp[d, j + 3]))
-                j += 4
-            r = k - j
-            if r == 3:
-                _pixel_sums4_more(h0, h1, h2, h3, o, f0, f1, f2, f3, (ip[d, j], ip[d, j + 1], ip[d, j + 2]),
-                                  (wp[d, j], wp[d, j + 1], wp[d, j + 2]))
-            elif r == 2:
-                _pixel_sums4_more(h0, h1, h2, h3, o, f0, f1, f2, f3, (ip[d, j], ip[d, j + 1]),
-                                  (wp[d, j], wp[d, j + 1]))
-            elif r == 1:
-                _pixel_sums4_more(h0, h1, h2, h3, o, f0, f1, f2, f3, (ip[d, j],), (wp[d, j],))
-
-
-@numba.njit(cache=True)
-def _area_vstep(acc, h, dst, emit, beta):  # pragma: no cover - numba
-    """2.4.2's vertical step for one source row's sums ``h``: accumulate, or emit the output row ``dst``
-    (weight ``1 - beta`` for this row, ``beta`` carried into the next)."""
-    width = acc.size
-    if emit:
-        if abs(beta) < 1e-3:
-            for x in range(width):
-                dst[x] = _round_u8(acc[x] + h[x])
-            acc[:] = np.float32(0.0)
-        else:
-            beta1 = np.float32(1.0) - beta
-            for x in range(width):
-                a = acc[x]
-                v = h[x]
-                dst[x] = _round_u8(a + v * beta1)
-                acc[x] = v * beta
-    else:
-        for x in range(width):
-            acc[x] = acc[x] + h[x]
+        for c in range(cn):
+            i = fill[n]
+            fill[n] += 1
+            dest[first[n] + i] = d * cn + c
+            for k in range(n):
+                offs[base[n] + i * n + k] = _LANES * (si[k0 + k] * cn + c)
+                wts[base[n] + i * n + k] = alpha[k0 + k]
+    return offs, wts, dest, base, first, count
 
 
 @numba.njit(cache=True)
@@ -474,55 +438,73 @@ def _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, scale
                  ):  # pragma: no cover - numba
     """2.4.2 ``resizeArea_<uchar, float>``: one pass over the source rows, float32 sums.
 
-    Each source row is converted to float32 once (``float32(u8) * w`` is the same product either
-    way) and reduced, two rows at a time for 3 channels (:func:`_area_hsum3`), else by
-    :func:`_area_hsum`; the rows' sums are then accumulated in order as 2.4.2 does.
+    Sixteen source rows at a time (copied first if they need replicate padding or would be read past
+    the source's end) are transposed to an element-major layout (:func:`_transpose_rows_u8`) and
+    reduced with one row per vector lane (:func:`_lane_sums`: every lane runs the same float32
+    operations as 2.4.2 for its row, ``float32(u8) * w`` being the same product); the rows' sums are
+    then accumulated in source-row order as 2.4.2 does (:func:`_lane_vsteps`).
     """
     width = dw * cn
     start, si, alpha = _area_table(sw, dw, scale_x, 1.0 / (scale_x * scale_y))
-    k_max = 1
-    for d in range(dw):
-        k_max = max(k_max, start[d + 1] - start[d])
-    packed = cn == 3
-    if packed:
-        ip, wp = _pixel_table(start, si, alpha, dw, cn)
-        ie, we, outs, count = _element_table(start[:1], si, alpha, 0, cn)
-    else:
-        ip, wp = _pixel_table(start[:1], si, alpha, 0, cn)
-        ie, we, outs, count = _element_table(start, si, alpha, dw, cn)
-    dense = count.size > 0 and 3 * count[0] > width  # a third pass over most elements: fuse it
-    # one element of slack for the 4-lane loads; 3-channel rows go four (or two) at a time
-    f = (np.zeros(sw * cn + 1, dtype=np.float32), np.zeros(sw * cn + 1, dtype=np.float32),
-         np.zeros(sw * cn + 1, dtype=np.float32), np.zeros(sw * cn + 1, dtype=np.float32))
-    h = (np.zeros(width + 1, dtype=np.float32), np.zeros(width + 1, dtype=np.float32),
-         np.zeros(width + 1, dtype=np.float32), np.zeros(width + 1, dtype=np.float32))
-    acc = np.zeros(width, dtype=np.float32)
+    offs, wts, dest, base, first, count = _lane_table(start, si, alpha, dw, cn)
+    stride = (sw * cn + 63) // 64 * 64
+    rows = np.zeros(_LANES * stride, dtype=np.uint8)
+    cols = np.empty(_LANES * stride, dtype=np.uint8)
+    n_tiles = (width + 15) // 16
+    wpad = 16 * n_tiles
+    sums = np.zeros(_LANES * wpad, dtype=np.float32)
+    acc = np.zeros(wpad, dtype=np.float32)
+    n_full = width // 16
+    tail = np.empty(16 * _LANES, dtype=np.uint8)  # the last elements of the output rows, if width % 16
+    emits = np.zeros(_LANES, dtype=np.int64)
+    mul = np.ones(_LANES, dtype=np.float32)
+    carry = np.zeros(_LANES, dtype=np.float32)
+    dst_row = np.zeros(_LANES, dtype=np.int64)
+    starts = np.zeros(_LANES, dtype=np.int64)
+    copies = np.arange(_LANES) * stride
+    direct = ps == cn and left >= 0 and left + sw <= bw  # the crop's rows are stride-1 runs of the source
     scale_y_f = np.float32(sh) / np.float32(dh)
     zero = np.float32(0.0)
+    one = np.float32(1.0)
     cur_dy = 0
     sy = 0
     while sy < sh and cur_dy < dh:  # past the last output row 2.4.2 keeps nothing
-        n_rows = 1
-        if packed:
-            n_rows = 4 if sy + 3 < sh else (2 if sy + 1 < sh else 1)
-        for t in range(n_rows):
-            _load_row(flat, min(max(top + sy + t, 0), bh - 1) * rs, ps, bw, cn, left, sw, f[t])
-        if n_rows == 4:
-            _area_hsum3x4(f, ip, wp, h)
-        elif packed:
-            _area_hsum3(f[0], f[1], ip, wp, h[0], h[1])
+        n_rows = min(_LANES, sh - sy)
+        for t in range(_LANES):  # rows past the crop repeat its last one (their sums are not used)
+            starts[t] = min(max(top + sy + min(t, n_rows - 1), 0), bh - 1) * rs
+        if direct and starts.max() + left * cn + stride <= flat.size:
+            starts += left * cn
+            _transpose_rows_u8(flat, starts, cols, stride // 64)
         else:
-            _area_hsum(f[0], ie, we, outs, count, dense, h[0][:width])
+            for t in range(n_rows):
+                _load_row(flat, starts[t], ps, bw, cn, left, sw, rows[t * stride:(t + 1) * stride])
+            _transpose_rows_u8(rows, copies, cols, stride // 64)
+        for n in range(1, count.size):
+            if count[n]:
+                _lane_sums(cols, offs, wts, base[n], n, dest, first[n], count[n], sums)
+        n_used = n_rows
         for t in range(n_rows):
             row = sy + t
             edge = np.float32(cur_dy + 1) * scale_y_f
             emit = edge <= np.float32(row + 1) or row == sh - 1
             if emit and cur_dy >= dh:
+                n_used = t
                 break
-            beta = max(np.float32(row + 1) - edge, zero)
-            _area_vstep(acc, h[t], out[cur_dy * width:(cur_dy + 1) * width], emit, beta)
+            b = max(np.float32(row + 1) - edge, zero)
+            emits[t] = emit
+            mul[t] = one
+            carry[t] = zero
             if emit:
+                if abs(b) >= 1e-3:  # the row is split between this output row and the next
+                    mul[t] = one - b
+                    carry[t] = b
+                dst_row[t] = cur_dy * width
                 cur_dy += 1
+        _lane_vsteps(sums, acc, n_tiles, n_full, n_used, emits, mul, carry, dst_row, out, tail)
+        for t in range(n_used if n_full < n_tiles else 0):
+            if emits[t]:
+                for x in range(16 * n_full, width):
+                    out[dst_row[t] + x] = tail[16 * t + x - 16 * n_full]
         sy += n_rows
 
 
