@@ -120,3 +120,19 @@ def test_frame_crops_equal_base_crops_bit_for_bit(pos: tuple[float, float]) -> N
     for scale in (1.0, 1.3, 0.8):
         a, b = direct.sample(frame, pos, scale), via_base.sample(frame, pos, scale)
         assert a.shape == b.shape and np.array_equal(a.view(np.uint32), b.view(np.uint32))
+
+
+@pytest.mark.parametrize("pos", [(120.0, 160.0), (8.0, 300.5), (-60.0, 150.0), (300.0, -80.0)])
+def test_shifted_in_columns_from_the_frame_equal_crop_then_describe(pos: tuple[float, float]) -> None:
+    """The columns shift_sample_scale re-extracts are resampled from the frame directly (clamped rows
+    and columns); they must equal describing the replicate-padded crop, for crops far past the frame."""
+    rng = np.random.default_rng(6)
+    frame = rng.integers(0, 256, (240, 320, 3), dtype=np.uint8)
+    f = ScaleFilter(ScaleFilterConfig(), (40, 48), (40, 48), (160, 160), (240, 320))
+    from adtrack.cf.sampling import crop
+
+    for factor in (0.3, 1.0, 2.7, 9.0):
+        size = np.maximum(np.floor(f.base_target_sz * factor), 2).astype(int)
+        want = f._describe(crop(frame, pos, size))
+        got = f._raw_scale_column(frame, pos, factor)
+        assert np.array_equal(got.view(np.uint32), want.view(np.uint32))

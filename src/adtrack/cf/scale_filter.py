@@ -29,7 +29,7 @@ from ..errors import ConfigError
 from ..features.fhog import fhog_stack
 from .fourier import fft, ifft
 from .labels import scale_label_1d
-from .resize_cv24 import resize_cv24_many
+from .resize_cv24 import resize_cv24_crop, resize_cv24_many
 from .sampling import RESIZE_BACKENDS, _resize_area_many, area_scales, crop, mex_resize
 from .windows import hann
 
@@ -219,6 +219,16 @@ class ScaleFilter:
 
     def _raw_scale_column(self, image: np.ndarray, pos: tuple[float, float], factor: float) -> np.ndarray:
         patch_sz = np.maximum(np.floor(self.base_target_sz * factor), 2).astype(int)
+        if self.config.fast and self.config.resize == "opencv24" and image.dtype == np.uint8 and \
+                image.ndim == 3 and image.shape[2] <= 4:
+            # resampled from the frame with clamped rows and columns: the pixels of crop() without the
+            # copy (a lost target's scale, and so this crop, can grow far past the frame)
+            h, w = int(patch_sz[0]), int(patch_sz[1])
+            top, left = math.floor(pos[0]) - h // 2, math.floor(pos[1]) - w // 2
+            mh, mw = (int(v) for v in self.scale_model_sz)
+            if (h, w) != (mh, mw):
+                resized = resize_cv24_crop(image, top, left, (h, w), (mh, mw), area=mw <= h)
+                return np.asarray(self.features(resized), dtype=np.float32).reshape(-1)
         return self._describe(crop(image, pos, patch_sz))
 
     def shifted_sample(
