@@ -489,57 +489,12 @@ def _norm_matrix(r2, n_orients, hb, wb, bin_size):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _normalise(out, r1, r2, nmat, hb, wb, n_orients, clip):
-    """hogChannels of fhog: clipped block-normalised sums (type 1) for R1 and R2, texture (type 2) for R1.
-
-    ``out`` is (3*n_orients + 4, wb, hb); the 4 blocks of cell (x, y) are N[x+1, y+1], N[x+1, y],
-    N[x, y+1], N[x, y] in that summation order. Texture sums run over orientations in ascending order.
-    """
-    n2 = 2 * n_orients
-    tex = 3 * n_orients
-    r1v = r1.reshape((n2, wb, hb))
-    r2v = r2.reshape((n_orients, wb, hb))
-    nm = nmat.reshape((wb + 1, hb + 1))
-    for o in range(n2):
-        for x in range(wb):
-            rr = r1v[o, x]
-            na = nm[x + 1]
-            nb_ = nm[x]
-            dst = out[o, x]
-            t0 = out[tex, x]
-            t1 = out[tex + 1, x]
-            t2 = out[tex + 2, x]
-            t3 = out[tex + 3, x]
-            for y in range(hb):
-                rv = rr[y]
-                a = min(rv * na[y + 1], clip)
-                b = min(rv * na[y], clip)
-                c = min(rv * nb_[y + 1], clip)
-                e = min(rv * nb_[y], clip)
-                dst[y] = (((a * _HALF) + b * _HALF) + c * _HALF) + e * _HALF
-                t0[y] += a * _TEXTURE_WEIGHT
-                t1[y] += b * _TEXTURE_WEIGHT
-                t2[y] += c * _TEXTURE_WEIGHT
-                t3[y] += e * _TEXTURE_WEIGHT
-    for o in range(n_orients):
-        for x in range(wb):
-            rr = r2v[o, x]
-            na = nm[x + 1]
-            nb_ = nm[x]
-            dst = out[n2 + o, x]
-            for y in range(hb):
-                rv = rr[y]
-                a = min(rv * na[y + 1], clip)
-                b = min(rv * na[y], clip)
-                c = min(rv * nb_[y + 1], clip)
-                e = min(rv * nb_[y], clip)
-                dst[y] = (((a * _HALF) + b * _HALF) + c * _HALF) + e * _HALF
-
-
-@numba.njit(cache=True, error_model="numpy")
 def _normalise_windowed(out, r1, r2, nmat, hb, wb, n_orients, clip, wt):
-    """:func:`_normalise` into ``out`` (3*n_orients + 4, wb, hb) with every value times the window
-    ``wt`` (wb, hb): each product is taken on the stored float32 value, as multiplying afterwards."""
+    """hogChannels of fhog into ``out`` (3*n_orients + 4, wb, hb), every value times the window ``wt``
+    (wb, hb; ones for none: ``v * 1`` is ``v``), each product taken on the float32 value, as
+    multiplying afterwards: clipped block-normalised sums (type 1) for R1 and R2, texture (type 2)
+    for R1. The 4 blocks of cell (x, y) are N[x+1, y+1], N[x+1, y], N[x, y+1], N[x, y] in that
+    summation order; texture sums run over orientations in ascending order."""
     n2 = 2 * n_orients
     tex = 3 * n_orients
     r1v = r1.reshape((n2, wb, hb))
@@ -614,23 +569,15 @@ def _fhog_into(planar, obins, bin_size, n_orients, clip, approx, res, sc, window
     if cxy:
         _normalise_windowed(res, r1, r2, nmat, hb, wb, n_orients, clip, window)
         return
-    out[3 * n_orients:] = _ZERO
-    _normalise(out, r1, r2, nmat, hb, wb, n_orients, clip)
+    wt = np.ones((wb, hb), dtype=np.float32) if window.size == 0 else np.ascontiguousarray(window.T)
+    _normalise_windowed(out, r1, r2, nmat, hb, wb, n_orients, clip, wt)
     n_out = 3 * n_orients + 4
     # x outer: the reads out[:, x, y] walk along cached lines (y outer took a new line per read)
-    if window.size == 0:
-        for x in range(wb):
-            for y in range(hb):
-                dst = res[y, x]
-                for ch in range(n_out):
-                    dst[ch] = out[ch, x, y]
-    else:
-        for x in range(wb):
-            for y in range(hb):
-                dst = res[y, x]
-                wv = window[y, x]
-                for ch in range(n_out):
-                    dst[ch] = out[ch, x, y] * wv
+    for x in range(wb):
+        for y in range(hb):
+            dst = res[y, x]
+            for ch in range(n_out):
+                dst[ch] = out[ch, x, y]
 
 
 @numba.njit(cache=True, error_model="numpy")
