@@ -320,7 +320,10 @@ def _g_and_q(xf, yf, h_f, l_f, s_xx, mu, T, g_out, q_out, zero_hl=False):  # pra
 
 @numba.njit(cache=True)
 def _l_update(l_f, g_f, h_f, mu, zero_l=False):  # pragma: no cover - numba
-    """``l += mu (g - h)``; ``zero_l``: l is all zero and not read (``0 + mu (g - h)``, the same bits)."""
+    """``l += mu (g - h)``; ``zero_l``: l is all zero and not read (``0 + mu (g - h)``, the same bits).
+
+    BACF's: ``mu`` is a float64, so the product is complex128 before the store (``_l_update_c64`` takes a
+    float32 ``mu``, complex64 throughout: other bits, which BACF's MATLAB match depends on)."""
     a = l_f.reshape(-1)
     g = g_f.reshape(-1)
     h = h_f.reshape(-1)

@@ -147,6 +147,25 @@ def _full_spectra(xh, width):  # pragma: no cover - numba
 
 
 @numba.njit(cache=True, error_model="numpy")
+def _phases(k, t, out):  # pragma: no cover - numba
+    """``out = exp(1i * k * t)``."""
+    for i in range(k.size):
+        out[i] = np.exp(1j * k[i] * t)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _row_combination(e, r, out):  # pragma: no cover - numba
+    """``out = e R`` (``sum_i e[i] R[i, :]``), summed over i in order, the columns innermost."""
+    for j in range(out.size):
+        out[j] = 0j
+    for i in range(e.size):
+        ei = e[i]
+        ri = r[i]
+        for j in range(out.size):
+            out[j] += ei * ri[j]
+
+
+@numba.njit(cache=True, error_model="numpy")
 def _newton_kernel(rf, ky, kx, init_y, init_x, iterations, tol):  # pragma: no cover - numba
     """Newton iterations per scale; returns final (y, x) in radians and the unnormalised scores.
 
@@ -177,21 +196,13 @@ def _newton_kernel(rf, ky, kx, init_y, init_x, iterations, tol):  # pragma: no c
                 rt[j, i] = r[i, j]
         y = pos_y[s]
         x = pos_x[s]
-        for i in range(h):
-            ey[i] = np.exp(1j * ky[i] * y)
-        for j in range(w):
-            ex[j] = np.exp(1j * kx[j] * x)
+        _phases(ky, y, ey)
+        _phases(kx, x, ex)
         for _ in range(iterations):
             for j in range(w):
                 kex[j] = kx[j] * ex[j]
             # every sum below runs over the same index in the same order as the scalar loops
-            for j in range(w):
-                y_resp[j] = 0j
-            for i in range(h):
-                e = ey[i]
-                ri = r[i]
-                for j in range(w):
-                    y_resp[j] += e * ri[j]
+            _row_combination(ey, r, y_resp)
             for i in range(h):
                 rx[i] = 0j
                 rkx[i] = 0j
@@ -228,19 +239,11 @@ def _newton_kernel(rf, ky, kx, init_y, init_x, iterations, tol):  # pragma: no c
             step_x = (h_yy * grad_x - h_xy * grad_y) / det
             y = y - step_y
             x = x - step_x
-            for i in range(h):
-                ey[i] = np.exp(1j * ky[i] * y)
-            for j in range(w):
-                ex[j] = np.exp(1j * kx[j] * x)
+            _phases(ky, y, ey)
+            _phases(kx, x, ex)
             if tol > 0 and abs(step_y) < tol and abs(step_x) < tol:
                 break
-        for j in range(w):
-            y_resp[j] = 0j
-        for i in range(h):
-            e = ey[i]
-            ri = r[i]
-            for j in range(w):
-                y_resp[j] += e * ri[j]
+        _row_combination(ey, r, y_resp)
         f = 0j
         for j in range(w):
             f += y_resp[j] * ex[j]
