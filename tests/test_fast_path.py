@@ -150,3 +150,19 @@ def test_dual_training_workspace_reuse_and_zero_iterations(schedule: str) -> Non
                 np.testing.assert_array_equal(a, b)
                 np.testing.assert_allclose(a, p, atol=1e-4 * max(np.abs(p).max(), 1e-6))
     assert len(workspace) == 2
+
+
+@pytest.mark.parametrize(("size", "support", "channels"), [((40, 40), (9, 11), 42), ((34, 30), (12, 3), 31),
+                                                           ((15, 13), (4, 7), 1)])
+def test_support_transform_one_call_equals_its_four_products(size: tuple[int, int], support: tuple[int, int],
+                                                              channels: int) -> None:
+    # The H step's compiled chain (used when an output buffer is given) against the four fixed-order
+    # products and numpy's real part and scaling between them: the same bits, signed zeros included.
+    rng = np.random.default_rng(8)
+    q = rfft2(rng.standard_normal(size + (channels,))).astype(np.complex64)
+    tr = SupportTransform(size, support)
+    factor = 1.0 / 3.7
+    got = tr(q, factor, out=np.empty_like(q))
+    expected = tr(q, factor)  # no buffer: the product-by-product path
+    assert got.tobytes() == expected.tobytes()
+    assert np.abs(got).max() > 0

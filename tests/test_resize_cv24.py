@@ -268,3 +268,21 @@ def test_area_row_blocks_tiles_and_in_place_reads(cn: int) -> None:
             patch = np.ascontiguousarray(base[top:top + h, left:left + w])
             got = resize_cv24_crop(base, int(top), int(left), (h, w), (dh, dw), True)
             np.testing.assert_array_equal(got, _ref_area(patch, dh, dw), err_msg=str((h, w, top, left)))
+
+
+@pytest.mark.parametrize("cn", [1, 3])
+def test_area_crops_far_past_the_frame_reuse_padding_rows_exactly(cn: int) -> None:
+    # A lost target's crop can be many times the frame: blocks of 16 padding rows above and below it
+    # reuse one row's sums. The result must be the 2.4.2 formulas on the materialised padded crop.
+    rng = np.random.default_rng(70 + cn)
+    frame = _image(rng, 40, 60, 3)
+    base = frame if cn == 3 else frame[:, :, :1]
+    for top, left, h, w, dh, dw in ((-150, -20, 340, 110, 37, 29), (-33, 5, 120, 50, 23, 19),
+                                    (25, -70, 200, 190, 41, 44), (-300, -300, 650, 661, 30, 31)):
+        patch = np.ascontiguousarray(_clamped_crop(base, top, left, h, w))
+        got = resize_cv24_crop(np.ascontiguousarray(base), top, left, (h, w), (dh, dw), True)
+        np.testing.assert_array_equal(got, _ref_area(patch, dh, dw), err_msg=str((top, left, h, w)))
+        out = np.zeros((1, dh, dw, cn), np.uint8)
+        resize_cv24_many(base, np.array([top]), np.array([left]), np.array([[h, w]]), np.array([True]),
+                         np.ones(1, bool), out)
+        np.testing.assert_array_equal(out[0], got)

@@ -18,7 +18,7 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-__all__ = ["cmatmul", "cmatmul_batched", "matmul", "matmul_batched"]
+__all__ = ["cmatmul", "cmatmul_batched", "matmul", "matmul_batched", "SupportChain"]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -223,6 +223,59 @@ def _complex_stack(a_re, a_im, bf, out):  # pragma: no cover - numba
     # out[s] = a @ b[s] on the (S, K, 2N) float32 view of a complex64 stack
     for s in range(bf.shape[0]):
         _tiled(a_re, a_im, bf[s], out[s])
+
+
+@numba.njit(cache=True, nogil=True)
+def _support_chain(iy_re, iy_im, q, ix_re, ix_im, fx_re, fx_im, fy_re, fy_im, factor, a, h, b, out
+                   ):  # pragma: no cover - numba
+    # the four products of support_chain on float32 (re, im) views, each exactly as cmatmul /
+    # cmatmul_batched run it; between them h = (Re(h) * factor, +0), the bits of numpy's
+    # ``h.imag = 0; h *= factor`` ((re f - 0 * 0) + i (re * 0 + 0 * f), f > 0)
+    n_sr = a.shape[0]
+    _tiled(iy_re, iy_im, q, a.reshape(n_sr, -1))
+    for s in range(n_sr):
+        _tiled(ix_re, ix_im, a[s], h[s])
+    zero = np.float32(0.0)
+    for s in range(n_sr):
+        hs = h[s]
+        for t in range(hs.shape[0]):
+            for k in range(0, hs.shape[1], 2):
+                hs[t, k] = hs[t, k] * factor
+                hs[t, k + 1] = zero
+    for s in range(n_sr):
+        _tiled(fx_re, fx_im, h[s], b[s])
+    _tiled(fy_re, fy_im, b.reshape(n_sr, -1), out)
+
+
+def _planes(m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return np.ascontiguousarray(m.real, dtype=np.float32), np.ascontiguousarray(m.imag, dtype=np.float32)
+
+
+class SupportChain:
+    """``Fy (Re(Ax (Ay q)) * factor) Fx``-style chains of complex64 products in one compiled call:
+    ``a = inv_y @ q`` (rows), ``h = inv_x @ a[s]`` per row, ``h = Re(h) * factor``, ``b = fwd_x @ h[s]``,
+    ``out = fwd_y @ b``: the same bits as those four :func:`cmatmul` / :func:`cmatmul_batched` calls
+    and numpy's ``h.imag = 0; h *= factor`` between them, without their per-call overhead."""
+
+    def __init__(self, inv_y: np.ndarray, inv_x: np.ndarray, fwd_x: np.ndarray, fwd_y: np.ndarray) -> None:
+        self._mats = (*_planes(inv_y), *_planes(inv_x), *_planes(fwd_x), *_planes(fwd_y))
+        self._sr, self._sc, self._wh, self._h = inv_y.shape[0], inv_x.shape[0], inv_x.shape[1], fwd_y.shape[0]
+
+    def __call__(self, q: np.ndarray, factor: float, out: np.ndarray) -> np.ndarray:
+        """``q`` (H, Wh, C) and ``out`` (H, Wh, C) C-contiguous complex64; returns ``out``."""
+        n_h, n_wh, n_c = q.shape
+        if (q.dtype != np.complex64 or out.dtype != np.complex64 or out.shape != q.shape
+                or not q.flags.c_contiguous or not out.flags.c_contiguous
+                or (n_h, n_wh) != (self._h, self._wh)):
+            raise ValueError(f"support chain needs C-contiguous complex64 ({self._h}, {self._wh}, C) arrays, "
+                             f"got {q.dtype} {q.shape} and {out.dtype} {out.shape}")
+        iy_re, iy_im, ix_re, ix_im, fx_re, fx_im, fy_re, fy_im = self._mats
+        a = np.empty((self._sr, n_wh, 2 * n_c), np.float32)
+        h = np.empty((self._sr, self._sc, 2 * n_c), np.float32)
+        b = np.empty((self._sr, n_wh, 2 * n_c), np.float32)
+        _support_chain(iy_re, iy_im, q.view(np.float32).reshape(n_h, -1), ix_re, ix_im, fx_re, fx_im,
+                       fy_re, fy_im, np.float32(factor), a, h, b, out.view(np.float32).reshape(n_h, -1))
+        return out
 
 
 def _complex_into(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:

@@ -468,20 +468,29 @@ def _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, scale
     one = np.float32(1.0)
     cur_dy = 0
     sy = 0
+    held = -1  # the source row whose sums fill every lane of ``sums`` now (-1: none)
     while sy < sh and cur_dy < dh:  # past the last output row 2.4.2 keeps nothing
         n_rows = min(_LANES, sh - sy)
         for t in range(_LANES):  # rows past the crop repeat its last one (their sums are not used)
             starts[t] = min(max(top + sy + min(t, n_rows - 1), 0), bh - 1) * rs
-        if direct and starts.max() + left * cn + stride <= flat.size:
+        # clamped rows are monotone, so equal ends mean one row in every lane
+        row0 = starts[0] if starts[0] == starts[_LANES - 1] else -1
+        reuse = row0 >= 0 and row0 == held
+        if reuse:
+            pass  # a block of padding rows again: ``sums`` already holds them (the cost stays bounded
+            # by the rows inside the frame however far the crop reaches past it)
+        elif direct and starts.max() + left * cn + stride <= flat.size:
             starts += left * cn
             _transpose_rows_u8(flat, starts, cols, stride // 64)
         else:
             for t in range(n_rows):
                 _load_row(flat, starts[t], ps, bw, cn, left, sw, rows[t * stride:(t + 1) * stride])
             _transpose_rows_u8(rows, copies, cols, stride // 64)
-        for n in range(1, count.size):
-            if count[n]:
-                _lane_sums(cols, offs, wts, base[n], n, dest, first[n], count[n], sums)
+        if not reuse:
+            for n in range(1, count.size):
+                if count[n]:
+                    _lane_sums(cols, offs, wts, base[n], n, dest, first[n], count[n], sums)
+            held = row0
         n_used = n_rows
         for t in range(n_rows):
             row = sy + t
