@@ -236,6 +236,15 @@ def speed_table(max_frames: int, repeat: int, names: list[str] | None, plain: bo
     mean = {label: float(np.mean(v)) for label, v in fps.items()}
     print(f"{'mean':14s} {'':6s} " + " ".join(f"{mean[label]:{width}.1f}" for label, _, _ in trackers)
           + _ratios(mean))
+    names = [s.name for s in seqs]
+    lowest = []
+    for label, _, _ in trackers:
+        if label == "opencv_csrt":
+            continue
+        ratio = np.array(fps[label]) / np.array(fps["opencv_csrt"])
+        k = int(np.argmin(ratio))
+        lowest.append(f"{label} {ratio[k]:.2f} ({names[k]})")
+    print("lowest ratio to CSRT per tracker: " + ", ".join(lowest))
     own = time.thread_time() - thread0
     others = (time.process_time() - process0) - own
     print(f"CPU time of other threads: {others:.2f} s ({100 * others / max(own, 1e-9):.1f}% of this one's)")

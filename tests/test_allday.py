@@ -40,7 +40,7 @@ def test_registered_with_ablation_presets() -> None:
 
 @pytest.mark.parametrize("field, value", [
     ("denoise_passes", 0), ("denoise_passes", 2.5), ("guard_confidence", 1.0), ("guard_confidence", -0.1),
-    ("guard_flatness", 1.0), ("guard_rate", 0.0), ("skip_phi", 0.0),
+    ("guard_flatness", 1.0), ("guard_rate", 0.0), ("skip_phi", 0.0), ("denoise_min_noise", -0.1),
     ("night_features", ()), ("night_features", ("gray", "sift")), ("night_features", ("gray", "gray")),
     ("cell_size", 0),  # ADTrack's own checks still run
 ])
@@ -169,3 +169,26 @@ def test_accuracy_floor_on_synthetic_clips(night: bool) -> None:
     assert t.mode == ("night" if night else "day")
     score = evaluate_sequence(boxes, seq.ground_truth, seq.name)
     assert score.dp >= 0.9 and score.auc >= 0.55
+
+
+def test_denoise_only_when_the_first_frame_carries_white_noise() -> None:
+    import cv2
+
+    from adtrack.noise import noise_to_signal
+
+    night = make_sequence(night=True, seed=1, n_frames=3)
+    assert noise_to_signal(night.frame(0)) >= AllDayConfig().denoise_min_noise
+    t = adtrack.create("allday")
+    t.init(night.frame(0), night.init_box)
+    assert t.mode == "night" and t.denoising
+    # the same night with its noise already smoothed (as a codec or an ISP would): left alone
+    smoothed = cv2.GaussianBlur(night.frame(0), (0, 0), 1.2)
+    assert noise_to_signal(smoothed) < AllDayConfig().denoise_min_noise
+    t.init(smoothed, night.init_box)
+    assert t.mode == "night" and not t.denoising
+    t = adtrack.create("allday", denoise_min_noise=0.0)  # the gate off: always at night
+    t.init(smoothed, night.init_box)
+    assert t.denoising
+    day = make_sequence(night=False, seed=1, n_frames=3)
+    t.init(day.frame(0), day.init_box)
+    assert t.mode == "day" and not t.denoising

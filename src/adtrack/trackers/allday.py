@@ -6,7 +6,10 @@ own behaviour is untouched). AllDay adds switches, each measured on its own (``b
 registry presets ``allday_no_*``):
 
 - ``denoise``: at night, the frame region the tracker reads (the search crop and every scale crop) is
-  smoothed by an integer binomial filter *before* the SSE gain can amplify the sensor noise;
+  smoothed by an integer binomial filter *before* the SSE gain can amplify the sensor noise, if the
+  first frame carries white noise worth removing (``denoise_min_noise``: Immerkær's noise estimate,
+  :mod:`adtrack.noise`, over the mean intensity; noise a codec or an ISP has already smoothed is left
+  alone, where the filter would only blur the target);
 - ``scale_guard``: the scale moves only on evidence: it stays put while the translation response has
   collapsed (its peak far below its running level) or when the scale response does not strictly
   prefer another scale to the current one (a flat response, whose first maximum is the largest scale,
@@ -32,6 +35,7 @@ import numpy as np
 from ..boxes import Box
 from ..cf.autotrack_admm import response_variation, update_ref_mu
 from ..errors import ConfigError
+from ..noise import noise_to_signal
 from ..registry import register
 from ..rounding import matlab_round
 from .adtrack import ADTrack, ADTrackConfig
@@ -43,6 +47,7 @@ class AllDayConfig(ADTrackConfig):
     plus the switches below. Only the fields below depart from ADTrack."""
 
     denoise: bool = True  # night: binomial smoothing of the pixels read, before the SSE gain (departs)
+    denoise_min_noise: float = 0.1  # ...if frame 1's noise sigma / mean >= this, ratio; 0 = always (departs)
     denoise_passes: int = 1  # passes of the 3x3 binomial [1 2 1]^T [1 2 1] / 16 filter, count (departs)
     scale_guard: bool = True  # the scale moves only on evidence (see the two fields below) (departs)
     guard_confidence: float = 0.2  # scale frozen when the peak < this x its running level, ratio (departs)
@@ -59,6 +64,8 @@ class AllDayConfig(ADTrackConfig):
                 or not 1 <= self.denoise_passes <= 8:
             raise ConfigError(f"allday denoise_passes must be an integer in 1..8, "
                               f"got {self.denoise_passes!r}")
+        if not self.denoise_min_noise >= 0:
+            raise ConfigError(f"allday denoise_min_noise must be >= 0, got {self.denoise_min_noise}")
         if not 0 <= self.guard_confidence < 1:
             raise ConfigError(f"allday guard_confidence must be in [0, 1), got {self.guard_confidence}")
         if not 0 <= self.guard_flatness < 1:
@@ -78,7 +85,8 @@ class AllDayConfig(ADTrackConfig):
 
 
 class AllDay(ADTrack):
-    """AllDay. After each ``update``: ``last_update_skipped``, ``last_scale_frozen``,
+    """AllDay. After ``init``: ``denoising`` (whether night denoising is on for the sequence). After
+    each ``update``: ``last_update_skipped``, ``last_scale_frozen``,
     ``last_confidence`` (peak / running level), ``skipped_updates`` and ``frozen_scales`` (counts)."""
 
     name = "allday"
@@ -110,12 +118,13 @@ class AllDay(ADTrack):
         if tuple(names) != self._features.names:
             self._features = FeatureStack(names=tuple(names), cell_size=c.cell_size,
                                           cn_table_path=c.cn_table_path)
-        self._denoise = c.denoise and mode == "night"
+        self.denoising = c.denoise and mode == "night" and (
+            c.denoise_min_noise == 0 or noise_to_signal(frame) >= c.denoise_min_noise)
         self._reset_counters()
         self._level: float | None = None  # running level of the translation peak
         self._response_pre: np.ndarray | None = None
         self._disp_pre = (0.0, 0.0)
-        image = denoise_frame(frame, c.denoise_passes) if self._denoise else frame
+        image = denoise_frame(frame, c.denoise_passes) if self.denoising else frame
         super()._init(image, box)
 
     # -- per frame -------------------------------------------------------------------------------
@@ -126,7 +135,7 @@ class AllDay(ADTrack):
         largest scale crop there, clipped to the frame: crops clamped at a frame border meet the same
         border in the region, so every crop reads the pixels it would read from the whole frame.
         """
-        if not self._denoise:
+        if not self.denoising:
             return frame, np.zeros(2)
         crop = matlab_round(self._sz * self._csf)
         scale_half = np.floor(self._base_target_sz * self._csf * float(self._scale.scale_factors.max()))
@@ -245,5 +254,7 @@ register("allday_skip", AllDay, AllDayConfig, "AllDay ablation: with AutoTrack's
 register("allday_night_nocn", AllDay, AllDayConfig, "AllDay ablation: no Color Names at night",
          night_features=("gray", "fhog"))
 register("allday_denoise2", AllDay, AllDayConfig, "AllDay ablation: two denoising passes", denoise_passes=2)
+register("allday_denoise_always", AllDay, AllDayConfig,
+         "AllDay ablation: night denoising whatever the noise estimate", denoise_min_noise=0.0)
 register("allday_none", AllDay, AllDayConfig, "AllDay with every switch off (= ADTrack's behaviour)",
          denoise=False, scale_guard=False, update_skip=False)
