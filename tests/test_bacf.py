@@ -105,7 +105,7 @@ def test_deterministic() -> None:
 
 def test_fused_model_update_has_numpys_bits() -> None:
     """The one-pass model update equals ``(1 - lr) * model + lr * xf`` on complex64, signed zeros too."""
-    from adtrack.trackers.bacf import _blend_in_place
+    from adtrack.trackers.bacf_fast import _blend_in_place
 
     rng = np.random.default_rng(4)
     model = (rng.standard_normal((9, 5, 7)) + 1j * rng.standard_normal((9, 5, 7))).astype(np.complex64)

@@ -11,30 +11,31 @@ Internally the state is in MATLAB 1-based pixel coordinates (``pos`` = [row, col
 converted to and from the API's 0-based (x, y, w, h) at the edges. Spectra are kept as half
 (``rfft2``) spectra: every quantity is Hermitian, so this halves the work without changing results
 beyond float rounding.
+
+This module holds the state, the sizing and the per-frame body; the body calls its steps (training
+sample, detection spectrum, peak, model blend, ADMM) through one object chosen in ``_init`` by
+``config.fast``: :class:`~.bacf_fast.FastSteps` (fused, batched; the default) or
+:class:`~.bacf_plain.PlainSteps` (plain numpy, the specification the fast steps are tested against).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from .. import registry
 from ..boxes import Box
 from ..cf import admm, libm
-from ..cf.fourier import frequency_grids, half_to_full, irfft2, rfft2
+from ..cf.fourier import frequency_grids, irfft2, rfft2
 from ..cf.labels import gaussian_label_2d
-from ..cf.newton import resp_newton
-from ..cf.resize_cv24 import resize_cv24_many
-from ..cf.sampling import RESIZE_BACKENDS, ResizeBackend, extract_patch
+from ..cf.sampling import RESIZE_BACKENDS, ResizeBackend
 from ..cf.windows import hann2d
 from ..errors import ConfigError
-from ..features import fhog
-from ..features.fhog import fhog_num_channels, fhog_stack
 from ..rounding import matlab_round, matlab_round_int
+from .bacf_fast import FastSteps
+from .bacf_plain import PlainSteps
 from .base import Tracker
 
 
@@ -132,108 +133,22 @@ class BACF(Tracker):
         im_hw = np.array(frame.shape[:2], dtype=np.float64)
         self.max_scale = step ** math.floor(math.log(np.min(im_hw / self.base_target_sz)) / math.log(step))
 
-        orients, clip, cellsz = c.hog_orients, c.hog_clip, cell
-
-        def features(patch: np.ndarray) -> np.ndarray:
-            return fhog(patch, cell_size=cellsz, n_orients=orients, clip=clip)
-
-        self._features: Callable[[np.ndarray], np.ndarray] = features
         self.admm = admm.ADMMSettings(c.admm_iterations, c.admm_lambda, c.admm_mu, c.admm_beta, c.admm_mu_max)
-        if c.fast:  # buffers reused every frame
-            side = tuple(int(v) for v in self.sz)
-            depth = 1 if self._gray else frame.shape[2]
-            self._patches = np.empty((n,) + side + (depth,), dtype=np.uint8)
-            feat_hw = (side[0] // cell, side[1] // cell)
-            n_ch = fhog_num_channels(orients)
-            # fHOG in its own (C, W, H) memory order when it needs no crop: the FFTs read the strided
-            # (H, W, C) view as they read a contiguous array (the same bits), and fHOG skips a transpose
-            self._feat_cxy = feat_hw == self.use_sz
-            self._feat = (np.empty((n, n_ch, feat_hw[1], feat_hw[0]), dtype=np.float32) if self._feat_cxy
-                          else np.empty((n,) + feat_hw + (n_ch,), dtype=np.float32))
-            self._sizes = np.empty((n, 2), dtype=np.int64)
-            self._todo = np.ones(n, dtype=np.bool_)
-            self._window2d = np.ascontiguousarray(self.window[:, :, 0])
-        self.model_xf = self._train_sample(frame[:, :, :1] if self._gray else frame)
-        self._admm_ws = tuple(np.empty_like(self.model_xf) for _ in range(4)) if c.fast else None
+        # the one choice of implementation: every per-frame step goes through it
+        self._steps: PlainSteps | FastSteps = FastSteps(self, frame) if c.fast else PlainSteps(self)
+        self.model_xf = self._steps.train_sample(frame[:, :, :1] if self._gray else frame)
         self._train()
 
     def _train(self) -> None:
-        # fast: the same buffers every frame (g_f, the first, is only read by the next detection)
-        self.g_f = admm.train_bacf(self.model_xf, self.yf, self.use_sz, self.small_filter_sz, self.admm,
-                                   fast=self.config.fast, workspace=self._admm_ws)
+        self.g_f = self._steps.train(self.model_xf)
 
     # -- per frame -------------------------------------------------------------------------------
-    def _windowed_features(self, patch: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        feat = self._features(patch)
-        h, w = self.use_sz
-        if feat.shape[0] != h or feat.shape[1] != w:  # fHOG floors; sz is a multiple of the cell
-            feat = feat[:h, :w]
-        return np.multiply(feat, self.window, out=out)
-
-    def _spectrum(self, patch: np.ndarray) -> np.ndarray:
-        return rfft2(self._windowed_features(patch)).astype(np.complex64, copy=False)
-
-    def _train_sample(self, image: np.ndarray) -> np.ndarray:
-        if self.config.fast:
-            return rfft2(self._fast_features(image, (self.scale,))[0]).astype(np.complex64, copy=False)
-        crop_sz = matlab_round(self.sz * self.scale).astype(int)
-        patch = extract_patch(image, self.pos, crop_sz, self.sz.astype(int), backend=self.config.resize)
-        return self._spectrum(patch)
-
-    def _fast_features(self, image: np.ndarray, scales: tuple[float, ...] | np.ndarray) -> np.ndarray:
-        """Windowed fHOG of the patches at ``scales`` (absolute), batched: (len(scales), H, W, C)."""
-        c = self.config
-        n = len(scales)
-        patches = self._patches[:n]
-        sz0, sz1 = float(self.sz[0]), float(self.sz[1])
-        sizes = self._sizes[:n]
-        for s, scale in enumerate(scales):  # matlab_round(sz * scale), per element in Python floats
-            sizes[s, 0] = matlab_round_int(sz0 * float(scale))
-            sizes[s, 1] = matlab_round_int(sz1 * float(scale))
-        sizes[sizes < 1] = 2  # get_pixels
-        if c.resize == "opencv24":  # all crops (borders replicated, unresized ones copied): one compiled call
-            tops = math.floor(self.pos[0]) - sizes[:, 0] // 2
-            lefts = math.floor(self.pos[1]) - sizes[:, 1] // 2
-            area = patches.shape[2] <= sizes[:, 0]  # mexResize 'auto': new width <= old height
-            resize_cv24_many(image, tops, lefts, sizes, area, self._todo[:n], patches)
-        else:
-            out_sz = self.sz.astype(int)
-            for s in range(n):
-                patches[s] = extract_patch(image, self.pos, sizes[s], out_sz, fast=True, backend=c.resize)
-        h, w = self.use_sz
-        if self._feat_cxy:  # the window product inside the compiled call
-            return fhog_stack(patches, self.cell, c.hog_orients, c.hog_clip, out=self._feat[:n],
-                              window=self._window2d, layout="cxy")
-        feat = fhog_stack(patches, self.cell, c.hog_orients, c.hog_clip, out=self._feat[:n])
-        feat = feat[:, :h, :w]
-        feat *= self.window
-        return feat
-
     def _update(self, frame: np.ndarray) -> tuple[float, float, float, float]:
         c = self.config
         image = frame[:, :, :1] if self._gray else frame
-        out_sz = self.sz.astype(int)
-        n = len(self.scale_factors)
-        h, w = self.use_sz
-        if c.fast:
-            stack = self._fast_features(image, self.scale * self.scale_factors)
-            xtf = rfft2(stack, axes=(1, 2))  # (S, H, W//2+1, C)
-            responsef = _response_f(self.g_f, xtf)
-        else:
-            stack = np.empty((n, h, w, self.g_f.shape[2]), dtype=np.float32)
-            for s, factor in enumerate(self.scale_factors):
-                crop_sz = matlab_round(self.sz * self.scale * factor).astype(int)
-                self._windowed_features(extract_patch(image, self.pos, crop_sz, out_sz, backend=c.resize),
-                                        out=stack[s])
-            xtf = rfft2(stack, axes=(1, 2))  # (S, H, W//2+1, C)
-            responsef = np.einsum("ijk,sijk->ijs", np.conj(self.g_f), xtf)
+        responsef = self._steps.response_f(image)  # (H, W//2+1, S): every scale's detection spectrum
         response = irfft2(responsef, self.use_sz)
-        if c.fast:
-            peak = resp_newton(response, responsef, c.newton_iterations, self.ky, self.kx, tol=c.newton_tol,
-                               half=True)
-        else:
-            peak = resp_newton(response, half_to_full(responsef, w), c.newton_iterations, self.ky, self.kx,
-                               tol=c.newton_tol)
+        peak = self._steps.peak(response, responsef)
         factor = float(self.scale_factors[peak.scale_index])
         # left to right, as the reference: ((row * cell) * scale) * factor
         dy = matlab_round_int(peak.row * self.cell * self.scale * factor)
@@ -242,12 +157,8 @@ class BACF(Tracker):
         self.scale = min(max(self.scale * factor, self.min_scale), self.max_scale)
         self.pos = self.pos + translation
 
-        xf = self._train_sample(image)
-        lr = c.learning_rate
-        if c.fast:  # in place, one pass: the same two products and sum as below
-            _blend_in_place(self.model_xf, xf, np.float32(1.0 - lr), np.float32(lr))
-        else:
-            self.model_xf = (1.0 - lr) * self.model_xf + lr * xf
+        xf = self._steps.train_sample(image)
+        self.model_xf = self._steps.blend(self.model_xf, xf, c.learning_rate)
         self._train()
         return self.current_box()
 
@@ -257,38 +168,6 @@ class BACF(Tracker):
         ts = np.floor(self.base_target_sz * self.scale)
         tl = self.pos - np.floor(ts / 2)
         return (float(tl[1] - 1.0), float(tl[0] - 1.0), float(ts[1]), float(ts[0]))
-
-
-@numba.njit(cache=True)
-def _response_f(g_f, xtf):  # pragma: no cover - numba
-    """``einsum('ijk,sijk->ijs', conj(g_f), xtf)``: the detection spectrum of every scale (complex64)."""
-    n_s, h, w, n_c = xtf.shape
-    out = np.empty((h, w, n_s), dtype=np.complex64)
-    for i in range(h):
-        for j in range(w):
-            for s in range(n_s):
-                acc = np.complex64(0)
-                for k in range(n_c):
-                    acc += g_f[i, j, k].conjugate() * xtf[s, i, j, k]
-                out[i, j, s] = acc
-    return out
-
-
-@numba.njit(cache=True)
-def _blend_in_place(model, xf, keep, lr):  # pragma: no cover - numba
-    """``model = keep * model + lr * xf`` on complex64 spectra with numpy's arithmetic for a complex64
-    array times a real scalar (the scalar taken as the complex (s, 0): four products, two sums)."""
-    m = model.reshape(-1)
-    x = xf.reshape(-1)
-    z = np.float32(0.0)
-    for k in range(m.size):
-        a = m[k]
-        b = x[k]
-        ar = a.real * keep - a.imag * z
-        ai = a.real * z + a.imag * keep
-        br = b.real * lr - b.imag * z
-        bi = b.real * z + b.imag * lr
-        m[k] = complex(ar + br, ai + bi)
 
 
 registry.register("bacf", BACF, BACFConfig, "BACF (ICCV 2017), faithful port of BACF_optimized.m")
