@@ -11,6 +11,7 @@ from adtrack.cf import admm
 from adtrack.cf.fourier import rfft2, shift_sample
 from adtrack.cf.scale_filter import ScaleFilter, ScaleFilterConfig
 from adtrack.trackers import adtrack as adtrack_module
+from adtrack.trackers import adtrack_fast
 
 SHAPE = (20, 11, 7)  # half spectra of a 20x20 grid, 7 channels
 
@@ -79,7 +80,7 @@ def test_response_kernel_equals_einsum(weighted: bool) -> None:
     g, x, g_m, x_m = (_spectrum(rng, *SHAPE) for _ in range(4))
     psi = np.float32(0.02 if weighted else 0.0)
     out = np.empty(SHAPE[:2], np.complex64)
-    adtrack_module._response_kernel(g, x, g_m, x_m, psi, weighted, out)
+    adtrack_fast._response_kernel(g, x, g_m, x_m, psi, weighted, out)
     expected = np.einsum("ijk,ijk->ij", np.conj(g), x)
     if weighted:
         expected = expected + psi * np.einsum("ijk,ijk->ij", np.conj(g_m), x_m)
@@ -97,7 +98,7 @@ def test_shift_blend_kernel_equals_shift_sample_and_interpolation() -> None:
     ey = np.exp(1j * shift[0] * ky).astype(np.complex64)
     ex = np.exp(1j * shift[1] * kx).astype(np.complex64)
     a, b = np.float32(1 - lr), np.float32(lr)
-    adtrack_module._shift_blend_kernel(model, x, model_m, x_m, ey, ex, a, b, True)
+    adtrack_fast._shift_blend_kernel(model, x, model_m, x_m, ey, ex, a, b, True)
     _close(model, expected)
     _close(model_m, expected_m)
 
@@ -120,7 +121,7 @@ def test_masked_rfft2_equals_rfft2(box: tuple[int, int, int, int]) -> None:
     r0, r1, c0, c1 = box
     cells = np.zeros((H, W), np.float32)
     cells[r0:r1, c0:c1] = rng.uniform(0.1, 1.0, (r1 - r0, c1 - c0))
-    got = tracker._masked_rfft2(xw, cells)
+    got = tracker._steps.masked_rfft2(xw, cells)
     expected = rfft2(xw * cells[:, :, None])
     assert got.dtype == np.complex64 and got.shape == expected.shape
     if r1 == r0:  # empty mask

@@ -108,6 +108,19 @@ def test_scale_guard_stops_a_flat_response_growing_the_box() -> None:
     assert t.last_scale_frozen and t.frozen_scales >= 1
 
 
+class _Collapsed:
+    """The tracker's steps with the response scaled down 20 times."""
+
+    def __init__(self, steps: object) -> None:
+        self._steps = steps
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(self._steps, name)
+
+    def response(self, xtf: np.ndarray, xtf_m: np.ndarray | None) -> np.ndarray:
+        return np.complex64(0.05) * self._steps.response(xtf, xtf_m)
+
+
 def test_scale_guard_freezes_the_scale_when_the_translation_response_collapses() -> None:
     t = adtrack.create("allday", update_skip=False, denoise=False)
     frame = np.zeros((240, 320, 3), np.uint8)
@@ -120,8 +133,7 @@ def test_scale_guard_freezes_the_scale_when_the_translation_response_collapses()
     box = t.update(frame)
     assert box.w > 40 and not t.last_scale_frozen  # the target is there: the scale may move
     w = box.w
-    respond = t._response
-    t._response = lambda xtf, xtf_m: np.complex64(0.05) * respond(xtf, xtf_m)  # a collapsed response
+    t._steps = _Collapsed(t._steps)  # a collapsed response
     for _ in range(3):
         box = t.update(frame)
     assert t.last_confidence < t.config.guard_confidence

@@ -10,6 +10,11 @@ variants are configuration (registered as ``adtrack_aed``, ``adtrack_ae``, ``adt
 
 Internal state follows the MATLAB code: positions are 1-based (row, col) and sizes (h, w); only the
 output box is converted to the API's 0-based (x, y, w, h).
+
+This module holds the state, the sizing and the per-frame body; the body calls its steps (samples,
+fused response, model blend, dual ADMM) through one object chosen in ``_init`` by ``config.fast``:
+:class:`~.adtrack_fast.FastSteps` (fused kernels; the default) or :class:`~.adtrack_plain.PlainSteps`
+(plain numpy, the specification the fast steps are tested against).
 """
 
 from __future__ import annotations
@@ -18,24 +23,23 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
-import numba
 import numpy as np
 
 from ..boxes import Box
-from ..cf.dual_admm import DualADMMSettings, train_dual
-from ..cf.fourier import frequency_grids, half_to_full, irfft2, rfft2, shift_sample
+from ..cf.dual_admm import DualADMMSettings
+from ..cf.fourier import frequency_grids, half_to_full, irfft2, rfft2
 from ..cf.labels import gaussian_label_2d
-from ..cf.matmul import cmatmul, matmul_batched
 from ..cf.newton import resp_newton
-from ..cf.sampling import RESIZE_BACKENDS, ResizeBackend, extract_patch
+from ..cf.sampling import RESIZE_BACKENDS, ResizeBackend
 from ..cf.scale_filter import ScaleFilter, ScaleFilterConfig
 from ..cf.windows import trimmed_hann2d
-from ..enhancement import enhance_uint8, sse
+from ..enhancement import enhance_uint8
 from ..errors import ConfigError
 from ..illumination import decide_mode
-from ..mask import mask_to_cells, target_aware_cells, target_aware_mask
 from ..registry import register
 from ..rounding import matlab_round
+from .adtrack_fast import FastSteps
+from .adtrack_plain import PlainSteps
 from .base import Tracker
 
 ModeName = Literal["auto", "day", "night"]
@@ -183,11 +187,6 @@ class ADTrack(Tracker):
         self._window = trimmed_hann2d(self._use_sz)[:, :, None]
         self._ky, self._kx_half = frequency_grids(self._use_sz, half=True)
         self._ky_full, self._kx_full = frequency_grids(self._use_sz)
-        if c.fast:  # DFT matrices of the masked sample's partial transform (_masked_rfft2)
-            H, W = self._use_sz
-            fx = np.exp(-2j * np.pi * np.outer(np.arange(W // 2 + 1), np.arange(W)) / W)
-            self._dft_x_ri = np.concatenate([fx.real, fx.imag]).astype(np.float32)  # (2 (W//2+1), W)
-            self._dft_y = np.exp(-2j * np.pi * np.outer(np.arange(H), np.arange(H)) / H).astype(np.complex64)
         self._admm = DualADMMSettings(
             iterations=c.admm_iterations, iterations_target=c.admm_iterations_target,
             lam=c.admm_lambda, lam_target=c.admm_lambda_target, mu=c.admm_mu, mu_target=c.admm_mu_target,
@@ -195,7 +194,8 @@ class ADTrack(Tracker):
             fix_lm_penalty=c.fix_lm_penalty,
         )
         self._velocity = np.zeros(2)
-        self._admm_workspace: dict = {}  # the fast ADMM's scratch spectra, allocated once per sequence
+        # the one choice of implementation: every per-frame step goes through it
+        self._steps: PlainSteps | FastSteps = FastSteps(self) if c.fast else PlainSteps(self)
 
         scale_cfg = ScaleFilterConfig(
             num_scales=c.num_scales, scale_step=c.scale_step, scale_sigma_factor=p.scale_sigma_factor,
@@ -210,7 +210,7 @@ class ADTrack(Tracker):
         )
 
         self._target_sz = matlab_round(self._base_target_sz * self._csf)
-        xf, xf_m = self._sample(frame, self._pos)
+        xf, xf_m = self._steps.sample(frame, self._pos)
         self._model_xf, self._model_xf_m = xf, xf_m
         self._train()
         self._scale.update(frame, tuple(self._pos), self._csf)
@@ -221,100 +221,20 @@ class ADTrack(Tracker):
         return decide_mode(frame, c.tau, c.luminance_delta) if c.mode == "auto" else c.mode
 
     # -- per frame -------------------------------------------------------------------------------
-    def _sample(self, frame: np.ndarray, center: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
-        """Features' half spectra (context and masked) of the search patch around ``center``."""
-        c = self.config
-        crop_sz = matlab_round(self._sz * self._csf)
-        patch = extract_patch(frame, tuple(center), crop_sz, self._sz.astype(int), fast=c.fast,
-                              backend=c.resize)
-        if self._use_target or self._enhance:
-            patch, delta = sse(patch, enhance=self._enhance)
-        x = self._features(patch)
-        xw = np.multiply(x, self._window, out=x) if c.fast else x * self._window  # x is ours to overwrite
-        xf = rfft2(xw).astype(np.complex64, copy=False)
-        if not self._use_target:
-            return xf, None
-        tsz = matlab_round(self._target_sz / self._csf)
-        target_hw = (float(tsz[0]), float(tsz[1]))
-        if c.fast and xw.dtype == np.float32:
-            cells = target_aware_cells(delta, target_hw, self.params.ratio, c.mask_k, x.shape[:2])
-            return xf, self._masked_rfft2(xw, cells)
-        mask = target_aware_mask(delta, target_hw, self.params.ratio, c.mask_k)
-        cells = mask_to_cells(mask, x.shape[:2])
-        xf_m = rfft2(xw * cells[:, :, None]).astype(np.complex64, copy=False)
-        return xf, xf_m
-
-    def _masked_rfft2(self, xw: np.ndarray, cells: np.ndarray) -> np.ndarray:
-        """``rfft2(xw * cells[:, :, None])`` as complex64, by partial DFTs when the mask is small.
-
-        The cell mask is zero outside the target box, so the transform of the box alone (two matrix
-        products) replaces the full FFT unless the box spans more than half of the rows.
-        """
-        H, W, C = xw.shape
-        rows = np.flatnonzero(cells.any(axis=1))
-        if rows.size == 0:
-            return np.zeros((H, W // 2 + 1, C), dtype=np.complex64)
-        cols = np.flatnonzero(cells.any(axis=0))
-        r0, r1, c0, c1 = int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
-        if 2 * (r1 - r0) > H:  # the row transform dominates: the FFT is cheaper
-            return rfft2(xw * cells[:, :, None]).astype(np.complex64, copy=False)
-        wh = W // 2 + 1
-        block = xw[r0:r1, c0:c1] * cells[r0:r1, c0:c1, None]  # (nr, ns, C)
-        v = matmul_batched(self._dft_x_ri[:, c0:c1], block)  # per row: [Re; Im] of the DFT along W
-        vc = np.empty((r1 - r0, wh, C), dtype=np.complex64)
-        vc.real = v[:, :wh]
-        vc.imag = v[:, wh:]
-        return cmatmul(self._dft_y[:, r0:r1], vc.reshape(r1 - r0, wh * C)).reshape(H, wh, C)
-
     def _train(self) -> None:
-        self._g_f, self._g_f_m = train_dual(
-            self._model_xf, self._model_xf_m if self._use_target else None, self._yf,
-            self._use_sz, self._support, self._admm, half=True, fast_path=self.config.fast,
-            workspace=self._admm_workspace,
-        )
-
-    def _response(self, xtf: np.ndarray, xtf_m: np.ndarray | None) -> np.ndarray:
-        weighted = self._psi != 0.0 and xtf_m is not None and self._g_f_m is not None
-        if self.config.fast and _fusable(xtf, self._g_f) and (
-                not weighted or _fusable(xtf_m, self._g_f_m)):
-            rf = np.empty(xtf.shape[:2], dtype=np.complex64)
-            if weighted:
-                _response_kernel(self._g_f, xtf, self._g_f_m, xtf_m, np.float32(self._psi), True, rf)
-            else:
-                _response_kernel(self._g_f, xtf, self._g_f, xtf, np.float32(0.0), False, rf)
-            return rf
-        rf = np.einsum("ijk,ijk->ij", np.conj(self._g_f), xtf)
-        if weighted:
-            rf += self._psi * np.einsum("ijk,ijk->ij", np.conj(self._g_f_m), xtf_m)
-        return rf
+        self._g_f, self._g_f_m = self._steps.train()
 
     def _update_models(self, xtf: np.ndarray, xtf_m: np.ndarray | None, shift: np.ndarray) -> None:
         """Shift the detection samples by ``shift`` (radians per frequency) and interpolate the models."""
         assert self.params is not None
-        lr = self.params.learning_rate
-        if self.config.fast and _fusable(xtf, self._model_xf) and (
-                xtf_m is None or _fusable(xtf_m, self._model_xf_m)):
-            # shift_sample's phase in complex64, applied and blended in place in one pass
-            ey = np.exp(1j * shift[0] * self._ky).astype(np.complex64)
-            ex = np.exp(1j * shift[1] * self._kx_half).astype(np.complex64)
-            a, b = np.float32(1 - lr), np.float32(lr)
-            if xtf_m is None:
-                _shift_blend_kernel(self._model_xf, xtf, self._model_xf, xtf, ey, ex, a, b, False)
-            else:
-                _shift_blend_kernel(self._model_xf, xtf, self._model_xf_m, xtf_m, ey, ex, a, b, True)
-            return
-        xf = shift_sample(xtf, (shift[0], shift[1]), self._ky, self._kx_half)
-        self._model_xf = (1 - lr) * self._model_xf + lr * xf
-        if xtf_m is not None:
-            xf_m = shift_sample(xtf_m, (shift[0], shift[1]), self._ky, self._kx_half)
-            self._model_xf_m = (1 - lr) * self._model_xf_m + lr * xf_m
+        self._model_xf, self._model_xf_m = self._steps.blend(xtf, xtf_m, shift, self.params.learning_rate)
 
     def _detect(self, frame: np.ndarray, center: np.ndarray) -> tuple:
         """The translation step at ``center``: the samples' spectra, the fused response, its Newton
         peak and the integer translation in pixels (``xtf, xtf_m, response, peak, translation``)."""
         c = self.config
-        xtf, xtf_m = self._sample(frame, center)
-        rf = self._response(xtf, xtf_m)
+        xtf, xtf_m = self._steps.sample(frame, center)
+        rf = self._steps.response(xtf, xtf_m)
         response = irfft2(rf, self._use_sz)
         rf_full = half_to_full(rf, self._use_sz[1])
         peak = resp_newton(response, rf_full, c.newton_iterations, self._ky_full, self._kx_full)
@@ -341,44 +261,6 @@ class ADTrack(Tracker):
         h, w = float(self._target_sz[0]), float(self._target_sz[1])
         # MATLAB rect [x - w/2, y - h/2, w, h] in 1-based pixels -> 0-based
         return (float(self._pos[1]) - w / 2 - 1.0, float(self._pos[0]) - h / 2 - 1.0, w, h)
-
-
-def _fusable(a: np.ndarray | None, b: np.ndarray | None) -> bool:
-    """Both complex64 C-contiguous (H, W', C) arrays of one shape: what the fused kernels take."""
-    return (a is not None and b is not None and a.dtype == np.complex64 and b.dtype == np.complex64
-            and a.ndim == 3 and a.shape == b.shape and a.flags.c_contiguous and b.flags.c_contiguous)
-
-
-@numba.njit(cache=True, nogil=True)
-def _response_kernel(g, x, g_m, x_m, psi, weighted, out):  # pragma: no cover - numba
-    # out = sum_c conj(g) x [+ psi sum_c conj(g_m) x_m], channels summed in ascending order (no
-    # fastmath: reassociating or fusing the sums would make the bits depend on the CPU)
-    n_rows, n_cols, n_ch = x.shape
-    for i in range(n_rows):
-        for j in range(n_cols):
-            acc = np.complex64(0.0)
-            for c in range(n_ch):
-                acc += g[i, j, c].conjugate() * x[i, j, c]
-            if weighted:
-                acc_m = np.complex64(0.0)
-                for c in range(n_ch):
-                    acc_m += g_m[i, j, c].conjugate() * x_m[i, j, c]
-                acc += psi * acc_m
-            out[i, j] = acc
-
-
-@numba.njit(cache=True, nogil=True)
-def _shift_blend_kernel(model, x, model_m, x_m, ey, ex, a, b, masked):  # pragma: no cover - numba
-    # model = a model + b (x .* ey[i] ex[j]) in place (shift_sample + interpolation), same for _m
-    n_rows, n_cols, n_ch = x.shape
-    for i in range(n_rows):
-        for j in range(n_cols):
-            p = ey[i] * ex[j]
-            for c in range(n_ch):
-                model[i, j, c] = a * model[i, j, c] + b * (x[i, j, c] * p)
-            if masked:
-                for c in range(n_ch):
-                    model_m[i, j, c] = a * model_m[i, j, c] + b * (x_m[i, j, c] * p)
 
 
 register("adtrack", ADTrack, ADTrackConfig,
