@@ -373,6 +373,6 @@ def test_scale_dft_agrees_with_numpy_fft() -> None:
     cfg = ScaleFilterConfig(scale_sigma_factor=0.5)
     sf = ScaleFilter(cfg, (40.0, 50.0), (40.0, 50.0), (200.0, 200.0), frame.shape[:2])
     xs = sf.sample(frame, (240.0, 320.0), 1.0)
-    half = sf._half_spectrum(xs)
+    half = sf._steps.half_spectrum(xs)
     expected = np.fft.fft(xs.astype(np.float64), axis=1)[:, : half.shape[1]]
     np.testing.assert_allclose(half, expected, rtol=0, atol=1e-5 * np.abs(expected).max())

@@ -133,6 +133,6 @@ def test_shifted_in_columns_from_the_frame_equal_crop_then_describe(pos: tuple[f
 
     for factor in (0.3, 1.0, 2.7, 9.0):
         size = np.maximum(np.floor(f.base_target_sz * factor), 2).astype(int)
-        want = f._describe(crop(frame, pos, size))
-        got = f._raw_scale_column(frame, pos, factor)
+        want = f._steps.describe(crop(frame, pos, size))
+        got = f._steps.raw_scale_column(frame, pos, factor)
         assert np.array_equal(got.view(np.uint32), want.view(np.uint32))
