@@ -47,23 +47,25 @@ UpdateSample = Literal["reextract", "shift"]
 class ScaleFilterConfig:
     """DSST scale-filter parameters (ADTrack dark-mode values by default)."""
 
-    num_scales: int = 33
-    scale_step: float = 1.03
-    scale_sigma_factor: float = 0.51
-    learning_rate: float = 0.023
-    scale_lambda: float = 1e-4
-    scale_model_max_area: float = 512.0
-    scale_model_factor: float = 1.0
-    cell_size: int = 4
-    hog_channels: int = 31
-    update_sample: UpdateSample = "reextract"  # or "shift" (the reference's shift_sample_scale)
+    num_scales: int = 33  # scale samples (run_ADTrack_v2.m:68)
+    scale_step: float = 1.03  # ratio between scale samples (run_ADTrack_v2.m:69)
+    scale_sigma_factor: float = 0.51  # label sigma / sqrt(num_scales) (run_ADTrack_v2.m:67, dark)
+    learning_rate: float = 0.023  # model interpolation rate per frame (run_ADTrack_v2.m:74, dark)
+    scale_lambda: float = 1e-4  # regulariser of the response's denominator (run_ADTrack_v2.m:73)
+    scale_model_max_area: float = 512.0  # scale model area cap, pixels^2 (run_ADTrack_v2.m:70)
+    scale_model_factor: float = 1.0  # scale model size factor before the cap (run_ADTrack_v2.m:71)
+    cell_size: int = 4  # fHOG cell, pixels (hard-coded in the reference: init_scale.m, crop_scale_sample.m)
+    hog_channels: int = 31  # fHOG channels kept, 1..31 (crop_scale_sample.m)
+    # "reextract" = DSST's fresh sample (departs from ADTrack's code); "shift" = shift_sample_scale.m
+    update_sample: UpdateSample = "reextract"
     # "shift" with a negative offset: window the re-extracted columns too (AutoTrack's
     # shift_sample_scale.m:62); False = ADTrack's copy, which leaves them unwindowed
     window_shifted_in: bool = False
-    # batched resize + fHOG of all scales, the scale DFT as a matrix product and a fused in-place model
-    # update; False = one patch at a time and numpy FFT / einsum
+    # ours: batched resize + fHOG of all scales, the scale DFT as a matrix product and a fused in-place
+    # model update; False = one patch at a time and numpy FFT / einsum (same boxes)
     fast: bool = True
-    resize: ResizeBackend = "opencv24"  # mexResize arithmetic: OpenCV 2.4.2 (reference) or the installed cv2
+    # mexResize arithmetic: OpenCV 2.4.2 (reference, utils/mexResize.cpp) or, departing, the installed cv2
+    resize: ResizeBackend = "opencv24"
 
     def __post_init__(self) -> None:
         if self.resize not in RESIZE_BACKENDS:

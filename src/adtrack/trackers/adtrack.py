@@ -47,15 +47,16 @@ ModeName = Literal["auto", "day", "night"]
 
 @dataclass(frozen=True)
 class ModeParams:
-    """The values ADTrack switches between day and night (``run_ADTrack_v2.m:60-95``)."""
+    """The values ADTrack switches between day and night (``run_ADTrack_v2.m``, lines cited as
+    (night, day); no field departs from the reference)."""
 
-    eta: float  # mutual constraint between the two filters (the paper's mu)
-    psi: float  # weight of the target-focused response
-    learning_rate: float
-    scale_learning_rate: float
-    output_sigma_factor: float
-    ratio: float  # centre region (fraction of the target size) for the mask statistics
-    scale_sigma_factor: float
+    eta: float  # mutual constraint between the two filters (paper mu), weight (:60, :87)
+    psi: float  # weight of the target-focused response (paper psi), ratio (:61, :88)
+    learning_rate: float  # translation model interpolation rate per frame (:75, :90)
+    scale_learning_rate: float  # scale model interpolation rate per frame (:74, :89)
+    output_sigma_factor: float  # label sigma / sqrt(support area in cells) (:35, :92)
+    ratio: float  # mask statistics' centre region, fraction of the target size (:76, :91)
+    scale_sigma_factor: float  # scale label sigma / sqrt(num_scales) (:67, :93)
 
 
 DAY_PARAMS = ModeParams(eta=280.0, psi=0.02, learning_rate=0.032, scale_learning_rate=0.016,
@@ -74,46 +75,48 @@ class ADTrackConfig:
     ``fix_lm_penalty``, ``scale_reextract_update``.
     """
 
-    mode: ModeName = "auto"
-    tau: float = 0.148  # night when the first frame's log-average luminance is below tau
-    luminance_delta: float = 0.001
-    day: ModeParams = DAY_PARAMS
-    night: ModeParams = NIGHT_PARAMS
+    mode: ModeName = "auto"  # "auto" = decided on frame 1 (illu_judge.m); "day"/"night" fix it (ablations)
+    tau: float = 0.148  # night when frame 1's log-average luminance (0..1) < tau (get_illuminance.m:16)
+    luminance_delta: float = 0.001  # delta of exp(mean(log(delta + L))), L in 0..1 (get_illuminance.m:15)
+    day: ModeParams = DAY_PARAMS  # the seven day-mode values (run_ADTrack_v2.m:84-95)
+    night: ModeParams = NIGHT_PARAMS  # the dark-mode values (run_ADTrack_v2.m:35-76)
     # modules
-    enhance: bool = True
-    dual_constraint: bool = True
-    weighted_response: bool = True
-    mask_k: float = 1.0  # band half-width of the mask in standard deviations (paper: 3)
+    enhance: bool = True  # SSE enhancer on night patches (SSE.m; run_detection.m:4-6); False = ablation
+    dual_constraint: bool = True  # eta in training (run_training.m:28-57); False = ablation (eta = 0)
+    weighted_response: bool = True  # psi in detection (run_detection.m:37-41); False = ablation (psi = 0)
+    mask_k: float = 1.0  # mask band half-width, standard deviations (create_map.m:12; the paper says 3)
     # features and sizes
-    features: tuple[str, ...] = ("gray", "fhog", "cn")
-    cn_table_path: str | None = None
-    cell_size: int = 4
-    search_area_scale: float = 5.0
-    template_size: int = 160  # every search patch is resampled to template_size^2 pixels
+    features: tuple[str, ...] = ("gray", "fhog", "cn")  # in this order, 42 channels (run_ADTrack_v2.m:21-25)
+    cn_table_path: str | None = None  # CNnorm table; None = the package's copy (get_table_feature.m:23)
+    cell_size: int = 4  # feature cell, pixels (run_ADTrack_v2.m:8,14,18,27)
+    search_area_scale: float = 5.0  # square search side / sqrt(target area) (run_ADTrack_v2.m:30-31)
+    template_size: int = 160  # search patches resampled to template_size^2 pixels (run_ADTrack_v2.m:32)
     # training
-    admm_iterations: int = 3
-    admm_iterations_target: int = 3
-    admm_lambda: float = 0.01
-    admm_lambda_target: float = 0.01
-    admm_mu: float = 1.0
-    admm_mu_target: float = 1.0
-    admm_beta: float = 10.0
-    admm_mu_max: float = 1e4
+    admm_iterations: int = 3  # context-filter ADMM iterations (run_ADTrack_v2.m:54; see schedule)
+    admm_iterations_target: int = 3  # target-filter ADMM iterations (run_ADTrack_v2.m:55)
+    admm_lambda: float = 0.01  # context filter's lambda1 (run_ADTrack_v2.m:56)
+    admm_lambda_target: float = 0.01  # target filter's lambda2 (run_ADTrack_v2.m:57)
+    admm_mu: float = 1.0  # context filter's initial penalty mu (run_ADTrack_v2.m:58)
+    admm_mu_target: float = 1.0  # target filter's initial penalty mu_m (run_ADTrack_v2.m:59)
+    admm_beta: float = 10.0  # penalty growth per iteration (run_training.m:11, hard-coded there)
+    admm_mu_max: float = 1e4  # penalty cap (run_training.m:12, hard-coded there)
+    # "reference" = the loops as coded (j never reset, run_training.m); "paper" = departure, full loops
     schedule: Literal["reference", "paper"] = "reference"
-    fix_lm_penalty: bool = False
+    fix_lm_penalty: bool = False  # True = departure: l_m updated with mu_m, not mu (run_training.m:57 bug)
     # detection
-    newton_iterations: int = 5
-    motion_prediction: bool = True
+    newton_iterations: int = 5  # resp_newton iterations (run_ADTrack_v2.m:38)
+    motion_prediction: bool = True  # search at pos + last displacement (run_detection.m:2; tracker.m:40-41)
     # scale filter
-    num_scales: int = 33
-    scale_step: float = 1.03
-    scale_model_max_area: float = 512.0
-    scale_model_factor: float = 1.0
-    scale_lambda: float = 1e-4
-    scale_reextract_update: bool = False  # departure: fresh update sample instead of shifted columns
-    # implementation: fused / batched kernels; False = the plain numpy reference of the same maths
+    num_scales: int = 33  # scale samples (run_ADTrack_v2.m:68)
+    scale_step: float = 1.03  # ratio between scale samples (run_ADTrack_v2.m:69)
+    scale_model_max_area: float = 512.0  # scale model area cap, pixels^2, 32*16 (run_ADTrack_v2.m:70)
+    scale_model_factor: float = 1.0  # scale model size factor before the cap (run_ADTrack_v2.m:71)
+    scale_lambda: float = 1e-4  # scale filter regulariser (run_ADTrack_v2.m:73)
+    scale_reextract_update: bool = False  # True = departure: fresh update sample, not shift_sample_scale.m
+    # ours: fused / batched kernels; False = the plain numpy reference of the same maths (same boxes)
     fast: bool = True
-    # patch resampling: "opencv24" = OpenCV 2.4.2's arithmetic, as the reference mexResize; "opencv" = cv2
+    # patch resampling: "opencv24" = OpenCV 2.4.2's arithmetic, as the reference mexResize
+    # (utils/mexResize.cpp); "opencv" = departure, the installed cv2
     resize: ResizeBackend = "opencv24"
 
     def __post_init__(self) -> None:

@@ -43,25 +43,27 @@ from .base import Tracker
 class BACFConfig:
     """BACF parameters; defaults are the reference settings (``run_tracker.m``, ``run_BACF.m``)."""
 
-    cell_size: int = 4
-    cell_selection_thresh: float = 0.75**2
-    hog_orients: int = 9
-    hog_clip: float = 0.2
-    search_area_scale: float = 5.0
-    filter_max_area: float = 50.0**2
-    learning_rate: float = 0.013
-    output_sigma_factor: float = 1.0 / 16.0
-    newton_iterations: int = 50
-    newton_tol: float = 1e-10  # stop Newton once both steps are below this (radians); 0 = all iterations
-    number_of_scales: int = 5
-    scale_step: float = 1.01
-    admm_iterations: int = 2
-    admm_lambda: float = 0.01
-    admm_mu: float = 1.0
-    admm_beta: float = 10.0
-    admm_mu_max: float = 1e4
-    fast: bool = True  # fused/batched kernels; False = plain per-patch numpy reference of the same maths
-    # patch resampling: "opencv24" = OpenCV 2.4.2's arithmetic, as the reference mexResize; "opencv" = cv2
+    cell_size: int = 4  # feature cell, pixels; smaller for small targets (run_tracker.m:22)
+    cell_selection_thresh: float = 0.75**2  # below this x filter_max_area, a smaller cell (run_tracker.m:23)
+    hog_orients: int = 9  # fHOG orientation bins (fhog(im, 4, 9), get_fhog.m)
+    hog_clip: float = 0.2  # fHOG histogram clipping (fhog.m, gradientMex)
+    search_area_scale: float = 5.0  # square search side / sqrt(target area) (run_tracker.m:27)
+    filter_max_area: float = 50.0**2  # max filter area, cells^2; larger targets downscaled (run_tracker.m:28)
+    learning_rate: float = 0.013  # model interpolation rate per frame (run_BACF.m:26)
+    output_sigma_factor: float = 1.0 / 16.0  # label sigma / sqrt(target area in cells) (run_tracker.m:32)
+    newton_iterations: int = 50  # resp_newton iterations (run_tracker.m:36)
+    # ours: stop Newton once both steps are below this (radians); 0 = all iterations, as the reference
+    newton_tol: float = 1e-10
+    number_of_scales: int = 5  # scales the filter is evaluated at (run_tracker.m:39)
+    scale_step: float = 1.01  # ratio between scales (run_tracker.m:40)
+    admm_iterations: int = 2  # ADMM iterations per frame (run_tracker.m:55; BACF_optimized.m:247 forces 2)
+    admm_lambda: float = 0.01  # regulariser lambda (run_tracker.m:56)
+    admm_mu: float = 1.0  # initial ADMM penalty (BACF_optimized.m:240)
+    admm_beta: float = 10.0  # penalty growth per iteration (BACF_optimized.m:241)
+    admm_mu_max: float = 1e4  # penalty cap (BACF_optimized.m:242)
+    fast: bool = True  # ours: fused/batched kernels; False = the plain numpy reference (same boxes)
+    # patch resampling: "opencv24" = OpenCV 2.4.2's arithmetic, as the reference mexResize;
+    # "opencv" = departure, the installed cv2
     resize: ResizeBackend = "opencv24"
 
     def __post_init__(self) -> None:

@@ -36,11 +36,11 @@ class OpenCVTrackerConfig:
     pixels and at most ``max_aspect`` : 1; if OpenCV still refuses it, once more to ``retry_side``.
     """
 
-    algorithm: Algorithm = "csrt"
-    threads: int | None = None
-    min_side: int = 3
-    max_aspect: float = 16.0
-    retry_side: int = 8
+    algorithm: Algorithm = "csrt"  # which cv2 tracker (cv2.TrackerCSRT, ...; OpenCV's own defaults)
+    threads: int | None = None  # cv2.setNumThreads, process-wide; None = OpenCV's choice (ours)
+    min_side: int = 3  # smallest rectangle side handed to OpenCV, pixels (ours, see above)
+    max_aspect: float = 16.0  # largest aspect ratio handed to OpenCV, long : short side (ours)
+    retry_side: int = 8  # rectangle side of the one retry when OpenCV refuses, pixels (ours)
 
 
 class OpenCVTracker(Tracker):
