@@ -2,8 +2,8 @@
 
 The examples are read from the help text itself (so they cannot drift from it) and run through the
 real entry point with their paths mapped to test data: ``~/data/<NAME>`` to the shared sequences
-(``$ADTRACK_SHARED/data/sequences/<NAME>``; skipped, with the reason, when that dataset is not
-there), a video file to a small generated clip, output paths to a temporary folder. To stay fast,
+(``$ADTRACK_SHARED/data/sequences/<NAME>``, or a stand-in of synthetic clips when that dataset is
+not there), a video file to a small generated clip, output paths to a temporary folder. To stay fast,
 options restricting the work are appended (``--max-frames``, ``--frames``, one short sequence);
 they add no flag the example lacks a meaning for.
 """
@@ -16,6 +16,7 @@ import shlex
 from pathlib import Path
 
 import cv2
+import numpy as np
 import pytest
 
 from adtrack.cli.main import build_parser, main
@@ -75,6 +76,32 @@ def _shared_sequences() -> Path | None:
     return None if root is None else root / "data" / "sequences"
 
 
+def _dataset(name: str, tmp: Path) -> Path:
+    """The shared dataset ``name`` if it is there, else a stand-in in the OTB layout (which the
+    loaders detect) of two short synthetic clips, night ones for a night set (``*Dark*``); published
+    results (``published``) stand in as an empty folder: no published tracker to compare with."""
+    shared = _shared_sequences()
+    if shared is not None and (shared / name).is_dir():
+        return shared / name
+    root = tmp / "data" / name
+    if root.is_dir():
+        return root
+    root.mkdir(parents=True)
+    if name == "published":
+        return root
+    night = "dark" in name.lower()
+    for seed in (0, 1):
+        seq = make_sequence(night=night, seed=seed, n_frames=6, size=(120, 160))
+        folder = root / ("wakeboard7", "car14")[seed]  # names of the shared sequences (QUICK's choice)
+        (folder / "img").mkdir(parents=True)
+        for i in range(len(seq)):
+            image = cv2.cvtColor(seq.frame(i), cv2.COLOR_RGB2BGR)
+            cv2.imwrite(str(folder / "img" / f"{i + 1:04d}.jpg"), image)
+        np.savetxt(folder / "groundtruth_rect.txt", seq.ground_truth + [1.0, 1.0, 0.0, 0.0], fmt="%.4f",
+                   delimiter=",")
+    return root
+
+
 def _video(path: Path) -> Path:
     """A short clip of the synthetic day sequence (240x320, the target near the examples' box)."""
     frames = make_sequence(n_frames=8, size=(240, 320)).frames_in_memory
@@ -91,13 +118,7 @@ def _argv(example: str, tmp: Path) -> list[str]:
     out: list[str] = []
     for w in words:
         if w.startswith("~/data/"):
-            shared = _shared_sequences()
-            if shared is None:
-                pytest.skip(f"{example!r} needs the shared data folder (set ADTRACK_SHARED)")
-            root = shared / w.removeprefix("~/data/")
-            if not root.is_dir():
-                pytest.skip(f"{example!r} needs the shared dataset {root}, not there")
-            w = str(root)
+            w = str(_dataset(w.removeprefix("~/data/"), tmp))
         elif w.endswith(".mp4") and out[-1:] != ["--video"]:  # the input video
             w = str(_video(tmp / w))
         elif command == "report" and w == "results":
