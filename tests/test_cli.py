@@ -634,7 +634,7 @@ def test_demo_with_a_cheap_tracker_writes_videos_and_plots(tmp_path: Path) -> No
     assert int(capture.get(cv2.CAP_PROP_FRAME_COUNT)) == 12
 
 
-def test_default_demo_runs_adtrack_and_bacf_and_reports_the_mode(tmp_path: Path) -> None:
+def test_default_demo_runs_allday_adtrack_and_bacf_and_reports_the_mode(tmp_path: Path) -> None:
     out = tmp_path / "demo"
     proc = run_cli("demo", "--frames", "15", "--no-video", "--out", str(out), timeout=300)
     assert proc.returncode == 0, proc.stderr
@@ -643,9 +643,11 @@ def test_default_demo_runs_adtrack_and_bacf_and_reports_the_mode(tmp_path: Path)
         for r in (line.split() for line in proc.stdout.splitlines())
         if r[:1] and r[0].startswith("synthetic_")
     }
-    assert set(rows) == {(c, t) for c in ("synthetic_day", "synthetic_night") for t in ("adtrack", "bacf")}
-    assert rows["synthetic_day", "adtrack"][3] == "day"
-    assert rows["synthetic_night", "adtrack"][3] == "night"
+    assert set(rows) == {(c, t) for c in ("synthetic_day", "synthetic_night")
+                         for t in ("allday", "adtrack", "bacf")}
+    for name in ("allday", "adtrack"):
+        assert rows["synthetic_day", name][3] == "day"
+        assert rows["synthetic_night", name][3] == "night"
     assert float(rows["synthetic_night", "bacf"][2]) < 0.148 < float(rows["synthetic_day", "bacf"][2])
     assert {"synthetic_day_precision.png", "synthetic_night_success.png"} <= {p.name for p in out.iterdir()}
 
@@ -734,3 +736,16 @@ def test_dataset_choices_are_the_loaders_layouts() -> None:
         assert parser.parse_args(["eval", "root", "--dataset", kind]).dataset == kind
         sweep = parser.parse_args(["sweep", "root", "--grid", "night.eta=100,200", "--dataset", kind])
         assert sweep.dataset == kind
+
+
+def test_track_defaults_to_allday_and_adtrack_is_one_flag_away(
+    clip: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    outs = {}
+    for extra in ([], ["--tracker", "adtrack"]):
+        out = tmp_path / f"{len(extra)}.csv"
+        assert main(["track", str(clip), "--box", BOX, "--max-frames", "4", "--out", str(out), *extra]) == 0
+        summary = capsys.readouterr().out
+        assert summary.startswith("allday:" if not extra else "adtrack:"), summary
+        outs[len(extra)] = read_box_csv(out)[1]
+    assert outs[0].shape == outs[2].shape == (4, 4)

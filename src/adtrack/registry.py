@@ -29,6 +29,10 @@ class TrackerSpec:
 
 _REGISTRY: dict[str, TrackerSpec] = {}
 
+# what `adtrack track` runs unless told otherwise: our all-day tracker, never behind the faithful
+# ADTrack on our benchmarks (tied by day, ahead at night); `--tracker adtrack` is the paper's
+DEFAULT_TRACKER = "allday"
+
 
 def register(
     name: str,

@@ -10,6 +10,7 @@ from collections.abc import Sequence
 from .. import __version__
 from ..datasets.loaders import ACCEPTED_KINDS, KINDS
 from ..errors import AdtrackError
+from ..registry import DEFAULT_TRACKER
 
 EPILOG = """\
 examples:
@@ -109,7 +110,9 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="X,Y,W,H",
         help="first box in pixels, 0-based top-left corner (default: select it in a window)",
     )
-    p.add_argument("--tracker", default="adtrack", help="tracker name (default: adtrack; see `adtrack list`)")
+    p.add_argument("--tracker", default=DEFAULT_TRACKER,
+                   help=f"tracker name (default: {DEFAULT_TRACKER}, ours; `--tracker adtrack` is the paper's "
+                   "faithful ADTrack; see `adtrack list`)")
     p.add_argument(
         "--mode", choices=MODES, help="ADTrack's day/night mode (default: auto, decided on frame 1)"
     )
@@ -139,7 +142,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "demo",
         parents=[common],
-        help="ADTrack and BACF on the built-in synthetic day and night sequences",
+        help="AllDay, ADTrack and BACF on the built-in synthetic day and night sequences",
         description="Run trackers on the embedded synthetic day and night clips; print DP, AUC, FPS and "
         "the mode ADTrack chose; write annotated videos and precision/success plots.",
         epilog="example: adtrack demo --out adtrack-demo",
@@ -148,9 +151,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--trackers",
         type=_csv_list,
-        default=["adtrack", "bacf"],
+        default=[DEFAULT_TRACKER, "adtrack", "bacf"],
         metavar="A,B",
-        help="trackers to compare (default: adtrack,bacf)",
+        help=f"trackers to compare (default: {DEFAULT_TRACKER},adtrack,bacf)",
     )
     p.add_argument(
         "--frames", type=_positive_int, default=60, metavar="N", help="frames per clip (default 60)"
