@@ -26,11 +26,13 @@ Usage::
     ADTRACK_SHARED=/work/shared NUMBA_NUM_THREADS=1 OMP_NUM_THREADS=1 \\
         .venv/bin/python benchmarks/fidelity.py [--trackers bacf,autotrack] [--frames N]
             [--sequences wakeboard7 S0601] [--no-csrt] [--resize opencv24|opencv]
+            [--set autotrack:spectrum=full]
 """
 
 from __future__ import annotations
 
 import argparse
+import ast
 import os
 import sys
 import time
@@ -181,6 +183,24 @@ def evaluate(dataset: str, sequence: str, max_frames: int | None = None, with_cs
     return row
 
 
+def _parse_sets(items: list[str]) -> dict[str, dict[str, object]]:
+    """``tracker:key=value`` overrides (as ``accuracy.py --set``); values are Python literals when
+    they parse, else strings."""
+    out: dict[str, dict[str, object]] = {}
+    for item in items:
+        try:
+            name, assignment = item.split(":", 1)
+            key, raw = assignment.split("=", 1)
+        except ValueError:
+            raise SystemExit(f"--set expects tracker:key=value, got {item!r}") from None
+        try:
+            value: object = ast.literal_eval(raw)
+        except (ValueError, SyntaxError):
+            value = raw
+        out.setdefault(name, {})[key] = value
+    return out
+
+
 def _fmt(v: float | None, spec: str = ".1f") -> str:
     return "-" if v is None else format(v, spec)
 
@@ -194,6 +214,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no-csrt", action="store_true", help="skip the OpenCV CSRT timing")
     parser.add_argument("--resize", choices=("opencv24", "opencv"), default=None,
                         help="patch resampling of our trackers (default: the tracker's, opencv24)")
+    parser.add_argument("--set", action="append", default=[], metavar="TRACKER:KEY=VALUE",
+                        help="configuration override, repeatable (e.g. autotrack:spectrum=full)")
     args = parser.parse_args(argv)
     trackers = [t for t in args.trackers.split(",") if t]
     unknown = [t for t in trackers if t not in PUBLISHED_NAMES]
@@ -223,6 +245,7 @@ def _table(tracker: str, chosen: list[tuple[str, str]], args: argparse.Namespace
     rows = []
     for dataset, sequence in chosen:
         overrides = {} if args.resize is None else {"resize": args.resize}
+        overrides.update(_parse_sets(args.set).get(tracker, {}))
         r = evaluate(dataset, sequence, args.frames, not args.no_csrt, root=root, tracker=tracker,
                      **overrides)
         rows.append(r)

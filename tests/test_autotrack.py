@@ -16,6 +16,7 @@ import pytest
 import adtrack
 from adtrack.cf.autotrack_admm import (
     AutoTrackADMM,
+    delta_g_norm,
     init_reg_window,
     response_variation,
     spectral_norm,
@@ -23,6 +24,7 @@ from adtrack.cf.autotrack_admm import (
     update_ref_mu,
     variation_window,
 )
+from adtrack.cf.fourier import half_to_full, rfft2
 from adtrack.cf.scale_filter import ScaleFilter, ScaleFilterConfig
 from adtrack.errors import ConfigError
 from adtrack.synthetic import make_sequence
@@ -203,6 +205,49 @@ def test_admm_is_the_reference_loop(frame: int, mu_norm: str) -> None:
         assert np.abs(other - expected).max() > 1e-3 * scale
 
 
+# the element at MATLAB's index D: in the mirrored half, in the mirrored half (odd W), in the stored half
+@pytest.mark.parametrize("shape", [(4, 10, 30), (4, 9, 30), (12, 10, 5)])
+@pytest.mark.parametrize("mu_norm", ["element", "spectral"])
+def test_mu_norm_of_half_spectra_is_the_full_ones(shape: tuple[int, int, int], mu_norm: str) -> None:
+    rng = np.random.default_rng(sum(shape))
+    width = shape[1]
+    g_h, gp_h = (rfft2(rng.normal(size=shape).astype(np.float32)).astype(np.complex64) for _ in range(2))
+    g, gp = half_to_full(g_h, width), half_to_full(gp_h, width)  # exactly Hermitian full spectra
+    full = delta_g_norm(g, gp, mu_norm, width)
+    assert full > 0
+    assert delta_g_norm(g_h, gp_h, mu_norm, width).tobytes() == full.tobytes()  # the same bits
+    if mu_norm == "element":  # MATLAB's linear index D (column-major), read on the full spectra
+        d = (g - gp).ravel(order="F")[shape[2] - 1]
+        assert full == np.float32(abs(complex(d)))
+
+
+@pytest.mark.parametrize("frame", [1, 2, 3])
+def test_half_spectrum_admm_agrees_with_the_full_one(frame: int) -> None:
+    """On a Hermitian problem (real sample, label, previous filter) the full ADMM's h is real up to
+    rounding, so the half ADMM (a real h) gives the same filter to float32 rounding."""
+    rng = np.random.default_rng(10 + frame)
+    shape = (12, 10, 5)
+    xf = np.fft.fft2(rng.normal(size=shape), axes=(0, 1)).astype(np.complex64)
+    y = np.exp(-0.5 * (np.minimum(np.arange(12), 12 - np.arange(12))[:, None] ** 2
+                       + np.minimum(np.arange(10), 10 - np.arange(10))[None, :] ** 2) / 1.5**2)
+    yf = np.fft.fft2(y).astype(np.complex64)
+    w, rows, cols = init_reg_window((12, 10), (4, 3))
+    if frame == 3:
+        w[rows, cols] = rng.random((4, 3)) * 0.5
+    g_pre = np.fft.fft2(rng.normal(scale=0.02, size=shape) * (frame > 1), axes=(0, 1)).astype(np.complex64)
+    mu0 = 0.0 if frame == 1 else 13.0
+    ref_mu = np.float32(11.5) if frame == 3 else None
+    full = train_autotrack(xf, yf, g_pre, w, mu0, ref_mu, AutoTrackADMM()).copy()
+    half = train_autotrack(np.ascontiguousarray(xf[:, :6]), np.ascontiguousarray(yf[:, :6]),
+                           np.ascontiguousarray(g_pre[:, :6]), w, mu0, ref_mu,
+                           AutoTrackADMM(spectrum="half"))
+    assert half.shape == (12, 6, 5)
+    scale = np.abs(full).max()
+    np.testing.assert_allclose(half, full[:, :6], atol=2e-5 * scale, rtol=0)
+    with pytest.raises(ValueError, match="half spectrum .* has 6 columns"):
+        train_autotrack(xf, yf, g_pre, w, mu0, ref_mu, AutoTrackADMM(spectrum="half"))
+
+
 # -- scale filter ---------------------------------------------------------------------------------
 
 
@@ -241,6 +286,7 @@ def test_registered_with_reference_defaults() -> None:
     ({"zeta": -1.0}, "zeta must be >= 0"),
     ({"phi": 0.0}, "phi must be > 0"),
     ({"mu_norm": "frobenius"}, "mu_norm must be one of element, spectral"),
+    ({"spectrum": "quarter"}, "spectrum must be one of full, half"),
     ({"cell_size": 0}, "cell_size must be a positive integer"),
     ({"min_image_sample_size": 5e4}, "min_image_sample_size <= max_image_sample_size"),
     ({"resize": "pil"}, "resize must be one of"),
@@ -329,6 +375,22 @@ def test_variation_starts_in_frame_three(clip) -> None:
     assert tracker.last_eta is not None and tracker.last_eta > 0
     inside = tracker.w[tracker._rows, tracker._cols]
     assert (inside != 1e-3).any() and (inside < 1e5).all()
+
+
+def test_half_spectra_track_like_the_full_ones(clip) -> None:
+    boxes = {}
+    for spectrum in ("full", "half"):
+        t = adtrack.create("autotrack", spectrum=spectrum)
+        t.init(clip.frame(0), clip.init_box)
+        boxes[spectrum] = np.array([t.update(clip.frame(i)) for i in range(1, 30)])
+        w = t.use_sz[1]
+        assert t.g_f.shape[:2] == (t.use_sz[0], w // 2 + 1 if spectrum == "half" else w)
+    a, b = boxes["full"], boxes["half"]
+    lo = np.maximum(a[:, :2], b[:, :2])
+    hi = np.minimum(a[:, :2] + a[:, 2:], b[:, :2] + b[:, 2:])
+    inter = np.prod(np.clip(hi - lo, 0, None), axis=1)
+    iou = inter / (np.prod(a[:, 2:], axis=1) + np.prod(b[:, 2:], axis=1) - inter)
+    assert iou.min() > 0.8, iou
 
 
 def test_deterministic(clip) -> None:

@@ -1,8 +1,10 @@
 """AutoTrack's automatic spatio-temporal regularisation and its ADMM (``AutoTrack_optimized.m``).
 
-Spec sections cited as "§n" are those of ``docs/autotrack-spec.md`` (shared data). Everything here
-works on **full** (not half) spectra: the Fourier shift of the training sample and the complex h of
-the h-step make them slightly non-Hermitian, and the reference keeps every bin.
+Spec sections cited as "§n" are those of ``docs/autotrack-spec.md`` (shared data). The reference
+works on **full** spectra: the Fourier shift of the training sample and the complex h of the h-step
+make them slightly non-Hermitian, and it keeps every bin. ``spectrum="half"`` (a departure) keeps the
+``rfft2`` halves (H, W//2 + 1, D) instead: h is real (``irfft2``, the real scaling, ``rfft2``), so
+every spectrum is Hermitian and the other half is implied; about half the work.
 
 - :func:`init_reg_window`: ``init_regwindow.m``, the binary spatial weight (1e5 outside a
   ``reg_sz`` box of 1e-3 centred at index ``floor(n/2)``, 0-based).
@@ -28,10 +30,11 @@ from typing import Literal
 import numba
 import numpy as np
 
-from .fourier import fft2, ifft2
+from .fourier import fft2, half_to_full, ifft2, irfft2, rfft2
 from .lanes import conj_dot2
 
 MuNorm = Literal["element", "spectral"]
+Spectrum = Literal["full", "half"]
 _F32_MAX = np.float32(np.finfo(np.float32).max)
 
 
@@ -235,6 +238,7 @@ class AutoTrackADMM:
     beta: float = 10.0  # penalty growth per iteration
     gamma_max: float = 1e4
     mu_norm: MuNorm = "element"  # "element": g_f(D) (published results); "spectral": HEAD's line
+    spectrum: Spectrum = "full"  # "full": the reference's spectra; "half": rfft2 halves, a real h
 
 
 @dataclass
@@ -267,6 +271,29 @@ def _coefficients(gamma: float, mu: float | np.float32, T: int) -> tuple[np.floa
             np.float32(float(mu) / gm), np.float32(T * gm))
 
 
+def delta_g_norm(g: np.ndarray, g_pre: np.ndarray, mu_norm: MuNorm, width: int) -> np.float32:
+    """The mu step's ``norm(dg)`` in single, ``dg = g - g_pre`` of full or half spectra.
+
+    ``"element"``: ``|dg(D)|`` at MATLAB's linear index D (column-major (row, col, channel), old
+    AT:268); ``"spectral"``: ``norm(dg(:, :, D), 2)``. ``width`` is the spatial W: with half spectra
+    (W//2 + 1 columns) an element of the other half is the conjugate of its mirror, and the spectral
+    norm is taken of the Hermitian completion (:func:`~.fourier.half_to_full`), so both are the values
+    of the full spectra the halves stand for.
+    """
+    h_dim, n_cols, d_dim = g.shape
+    if mu_norm == "element":
+        lin = d_dim - 1
+        row, col, ch = lin % h_dim, (lin // h_dim) % width, lin // (h_dim * width)
+        if col >= n_cols:  # |conj(a) - conj(b)| = |a - b|: the mirrored element, same bits
+            row, col = (-row) % h_dim, width - col
+        d = g[row, col, ch] - g_pre[row, col, ch]
+        return np.float32(np.hypot(np.float32(d.real), np.float32(d.imag)))
+    dg = g[:, :, -1] - g_pre[:, :, -1]
+    if n_cols != width:
+        dg = half_to_full(dg, width)
+    return np.float32(spectral_norm(dg))
+
+
 def train_autotrack(xf: np.ndarray, yf: np.ndarray, g_pre: np.ndarray, w: np.ndarray, mu0: float,
                     ref_mu: np.float32 | None, settings: AutoTrackADMM,
                     workspace: ADMMWorkspace | None = None) -> np.ndarray:
@@ -276,12 +303,18 @@ def train_autotrack(xf: np.ndarray, yf: np.ndarray, g_pre: np.ndarray, w: np.nda
     ``g_pre`` the previous filter (zeros in frame 1), ``w`` the (H, W) float64 spatial window. ``mu0``
     is the temporal weight of the first iteration (0 in frame 1, zeta later). With ``ref_mu`` given
     (frames >= 3) the weight after iterations 1..N-1 becomes ``ref_mu - z`` (spec §5.7 step 3).
+    With ``settings.spectrum == "half"`` the spectra ``xf``, ``yf``, ``g_pre`` and the result are
+    ``rfft2`` halves (W//2 + 1 columns; ``w`` stays (H, W)).
     Returns the workspace's ``g`` buffer (overwritten by the next call with the same workspace).
     """
     if xf.dtype != np.complex64 or xf.ndim != 3 or not xf.flags.c_contiguous:
         raise ValueError("train_autotrack needs a C-contiguous (H, W, D) complex64 sample")
+    half = settings.spectrum == "half"
+    h_dim, w_dim = w.shape
+    if xf.shape[:2] != (h_dim, w_dim // 2 + 1 if half else w_dim):
+        raise ValueError(f"train_autotrack: a {settings.spectrum} spectrum of the {w.shape} window "
+                         f"has {w_dim // 2 + 1 if half else w_dim} columns, got shape {xf.shape}")
     ws = (workspace or ADMMWorkspace()).get(xf.shape)
-    h_dim, w_dim, d_dim = xf.shape
     T = h_dim * w_dim
     g, h_f, l_f, sgx, v, s_xx = ws["g"], ws["h"], ws["l"], ws["sgx"], ws["v"], ws["s_xx"]
     h_f[...] = 0
@@ -292,9 +325,6 @@ def train_autotrack(xf: np.ndarray, yf: np.ndarray, g_pre: np.ndarray, w: np.nda
     w2 = settings.lam * (w * w)  # double, as lhd = T ./ (lambda * w.^2 + gamma * T)
     mu: float | np.float32 = float(mu0)
     gamma = float(settings.gamma)
-    # MATLAB's linear index D of the 3-D array (old AT:268): column-major (row, col, channel)
-    lin = d_dim - 1
-    e_row, e_col, e_ch = lin % h_dim, (lin // h_dim) % w_dim, lin // T
     last = settings.iterations - 1
     for it in range(settings.iterations):
         c1, c2, c3, c4, tgm = _coefficients(gamma, mu, T)
@@ -303,17 +333,18 @@ def train_autotrack(xf: np.ndarray, yf: np.ndarray, g_pre: np.ndarray, w: np.nda
             break  # the reference's last h-, mu- and l-steps do not reach g_f: skipped (same g_f)
         # h-step: h = T ./ (lambda w^2 + gamma T) .* ifft2(gamma (g + l)); h_f = fft2(h)
         _scaled_sum(g, l_f, np.float32(gamma), v)
-        ifft2(v, out=v)
         lhd = (T / (w2 + gamma * T)).astype(np.float32)
-        _scale_rows(v, lhd)
-        fft2(v, out=v)  # in place; v is then this iteration's h_f and the old h_f the next scratch
-        h_f, v = v, h_f
+        if half:  # h real: irfft2, the real scaling (float32 products), rfft2
+            h = irfft2(v, (h_dim, w_dim))
+            np.multiply(h, lhd[:, :, None], out=h)
+            h_f = np.ascontiguousarray(rfft2(h), dtype=np.complex64)
+        else:
+            ifft2(v, out=v)
+            _scale_rows(v, lhd)
+            fft2(v, out=v)  # in place; v is then this iteration's h_f and the old h_f the next scratch
+            h_f, v = v, h_f
         if ref_mu is not None:  # after iterations 1..N-1 (frame > 2 && iter < admm_iterations)
-            if settings.mu_norm == "element":
-                d = g[e_row, e_col, e_ch] - gp[e_row, e_col, e_ch]
-                nrm = np.float32(np.hypot(np.float32(d.real), np.float32(d.imag)))
-            else:
-                nrm = np.float32(spectral_norm(g[:, :, -1] - gp[:, :, -1]))
+            nrm = delta_g_norm(g, gp, settings.mu_norm, w_dim)
             z = np.float32(np.float32(nrm * nrm) / np.float32(2.0 * settings.epsilon))
             mu = np.float32(np.float32(ref_mu) - z)
         _l_update(l_f, g, h_f, np.float32(gamma))

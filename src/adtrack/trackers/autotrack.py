@@ -18,7 +18,8 @@ shared data, sections cited as "§n"; ``AT`` = ``implementation/AutoTrack_optimi
   update with both branches windowed).
 
 State follows the MATLAB code: ``pos`` is 1-based (row, col) and integer, sizes are (h, w); boxes
-are converted to the API's 0-based (x, y, w, h) at the edges. Spectra are full (H, W, D) complex64.
+are converted to the API's 0-based (x, y, w, h) at the edges. Spectra are full (H, W, D) complex64,
+or their rfft2 halves (H, W//2 + 1, D) with ``spectrum="half"``.
 """
 
 from __future__ import annotations
@@ -35,13 +36,14 @@ from ..cf.autotrack_admm import (
     ADMMWorkspace,
     AutoTrackADMM,
     MuNorm,
+    Spectrum,
     init_reg_window,
     response_variation,
     train_autotrack,
     update_ref_mu,
     variation_window,
 )
-from ..cf.fourier import fft2, frequency_grids, irfft2
+from ..cf.fourier import fft2, frequency_grids, irfft2, rfft2
 from ..cf.labels import gaussian_label_2d
 from ..cf.newton import resp_newton
 from ..cf.sampling import RESIZE_BACKENDS, ResizeBackend, extract_patch
@@ -84,6 +86,9 @@ class AutoTrackConfig:
     # mu step's norm: "element" = |g_f(D) - g_pre(D)| (linear index D, the code that wrote the
     # published results, 54356ca AT:268); "spectral" = ||g_f(:,:,D) - g_pre(:,:,D)||_2 (HEAD e9b34ae)
     mu_norm: MuNorm = "element"
+    # spectra: "full" = the reference's (H, W, D) complex spectra, a complex h; "half" = rfft2 halves
+    # (W//2 + 1 columns) throughout, a real h (a departure: different rounding, about half the work)
+    spectrum: Spectrum = "full"
     num_scales: int = 33  # scale samples (RUN:74)
     scale_step: float = 1.03  # ratio between scale samples (RUN:75)
     scale_sigma_factor: float = 0.5  # scale label sigma / sqrt(num_scales) (RUN:73)
@@ -119,6 +124,9 @@ class AutoTrackConfig:
         if self.mu_norm not in get_args(MuNorm):
             raise ConfigError(f"{p} mu_norm must be one of {', '.join(get_args(MuNorm))}, "
                               f"got {self.mu_norm!r}")
+        if self.spectrum not in get_args(Spectrum):
+            raise ConfigError(f"{p} spectrum must be one of {', '.join(get_args(Spectrum))}, "
+                              f"got {self.spectrum!r}")
         if self.num_scales < 1 or not self.scale_step > 1:
             raise ConfigError(f"{p} needs num_scales >= 1 and scale_step > 1, got {self.num_scales}, "
                               f"{self.scale_step}")
@@ -182,13 +190,16 @@ class AutoTrack(Tracker):
         sigma = math.sqrt(reg_sz[0] * reg_sz[1]) * c.output_sigma_factor
         sigma = max(sigma, 1e-3)  # a target thinner than a cell: MATLAB divides by zero (NaN label)
         self.yf = fft2(gaussian_label_2d(self.use_sz, sigma)).astype(np.complex64)  # double fft2, then single
+        self._half = c.spectrum == "half"
+        if self._half:
+            self.yf = np.ascontiguousarray(self.yf[:, : self.use_sz[1] // 2 + 1])
         self.window = trimmed_hann2d(self.use_sz)  # AT:72-73
         self.ky, self.kx = frequency_grids(self.use_sz)
         self.w, self._rows, self._cols = init_reg_window(self.use_sz, reg_sz, c.reg_window_max,
                                                          c.reg_window_min)
         self._admm = AutoTrackADMM(iterations=c.admm_iterations, lam=c.admm_lambda, epsilon=c.epsilon,
                                    gamma=c.admm_gamma, beta=c.admm_beta, gamma_max=c.admm_gamma_max,
-                                   mu_norm=c.mu_norm)
+                                   mu_norm=c.mu_norm, spectrum=c.spectrum)
         self._workspace = ADMMWorkspace()
         self._scale = ScaleFilter(
             ScaleFilterConfig(num_scales=c.num_scales, scale_step=c.scale_step,
@@ -213,7 +224,8 @@ class AutoTrack(Tracker):
 
     # -- per frame -------------------------------------------------------------------------------
     def _spectrum(self, image: np.ndarray) -> np.ndarray:
-        """``fft2(features(get_pixels(im, pos, round(sz csf), sz)) .* cos_window)``: (H, W, D) complex64."""
+        """``fft2(features(get_pixels(im, pos, round(sz csf), sz)) .* cos_window)``: (H, W, D) complex64
+        (its rfft2 half, (H, W//2 + 1, D), with ``spectrum="half"``)."""
         c = self.config
         crop_sz = (matlab_round_int(self.sz[0] * self.csf), matlab_round_int(self.sz[1] * self.csf))
         patch = extract_patch(image, tuple(self.pos), crop_sz, self.sz.astype(int), fast=True,
@@ -223,23 +235,26 @@ class AutoTrack(Tracker):
         if x.shape[0] != h or x.shape[1] != w:
             x = np.ascontiguousarray(x[:h, :w])
         np.multiply(x, self.window[:, :, None], out=x)  # float32 products: the same on every CPU
-        return np.ascontiguousarray(fft2(x), dtype=np.complex64)
+        return np.ascontiguousarray(rfft2(x) if self._half else fft2(x), dtype=np.complex64)
 
     def _train(self, xf: np.ndarray, mu0: float, ref_mu: np.float32 | None) -> None:
         g = train_autotrack(xf, self.yf, self.g_f, self.w, mu0, ref_mu, self._admm, self._workspace)
-        self.g_f = g.copy()  # g_pre of the next frame (AT:281); the workspace buffer is reused
+        # g_pre of the next frame (AT:281); the old g_pre becomes the workspace's next output (no copy)
+        self._workspace.arrays["g"], self.g_f = self.g_f, g
 
     def _update(self, frame: np.ndarray) -> tuple[float, float, float, float]:
         c = self.config
         self._frame += 1
         image = frame[:, :, :1] if self._gray else frame
         xtf = self._spectrum(image)  # at the previous pos and csf
-        rf = np.empty(self.use_sz, dtype=np.complex64)
+        rf = np.empty(xtf.shape[:2], dtype=np.complex64)
         _response_full(self.g_f, xtf, rf)
         h, w = self.use_sz
-        # ifft2(R, 'symmetric'): a c2r transform that reads rows 0..h//2 only (§5.1 step 4)
-        response = np.ascontiguousarray(irfft2(rf[: h // 2 + 1], (w, h), axes=(1, 0)), dtype=np.float32)
-        peak = resp_newton(response, rf, c.newton_iterations, self.ky, self.kx)
+        if self._half:
+            response = np.ascontiguousarray(irfft2(rf, (h, w)), dtype=np.float32)
+        else:  # ifft2(R, 'symmetric'): a c2r transform that reads rows 0..h//2 only (§5.1 step 4)
+            response = np.ascontiguousarray(irfft2(rf[: h // 2 + 1], (w, h), axes=(1, 0)), dtype=np.float32)
+        peak = resp_newton(response, rf, c.newton_iterations, self.ky, self.kx, half=self._half)
         disp = (peak.row, peak.col)
 
         occluded = False
@@ -264,7 +279,7 @@ class AutoTrack(Tracker):
         else:
             s = 2.0 * np.pi * np.array(translation, dtype=np.float64) / (self.csf * self.sz)
             ey = np.exp(1j * s[0] * self.ky).astype(np.complex64)
-            ex = np.exp(1j * s[1] * self.kx).astype(np.complex64)
+            ex = np.exp(1j * s[1] * self.kx[: xtf.shape[1]]).astype(np.complex64)
             xf = np.empty_like(xtf)
             _shift_full(xtf, ey, ex, xf)
             self._train(xf, mu0=c.zeta, ref_mu=ref_mu)
@@ -282,7 +297,7 @@ class AutoTrack(Tracker):
 
 @numba.njit(cache=True)
 def _response_full(g_f, xtf, out):  # pragma: no cover - numba
-    """``out = sum_d conj(g_f) .* xtf`` (AT:170) on full complex64 spectra, d summed in order."""
+    """``out = sum_d conj(g_f) .* xtf`` (AT:170) on complex64 spectra (full or half), d summed in order."""
     n_rows, n_cols, n_ch = xtf.shape
     for i in range(n_rows):
         for j in range(n_cols):
