@@ -49,10 +49,11 @@ TRACKERS = (("adtrack_day", "adtrack", {"mode": "day"}), ("adtrack_night", "adtr
 # --night: the frames darkened (adtrack.synthetic.low_light overrides), e.g. where tracking fails
 NIGHT = {"night": {}, "night_dark": {"exposure": 0.015},
          "night_noisy": {"full_well": 1500.0, "read_noise": 0.006}}
-# --plain: the same trackers on their plain (fast=False) reference paths, for before/after in one run
+# --plain: the same trackers on their plain (fast=False) reference paths, and AutoTrack on the
+# reference's full spectra, for before/after in one run
 PLAIN = (("adtrack_day_plain", "adtrack", {"mode": "day", "fast": False}),
          ("adtrack_night_plain", "adtrack", {"mode": "night", "fast": False}),
-         ("bacf_plain", "bacf", {"fast": False}))
+         ("bacf_plain", "bacf", {"fast": False}), ("autotrack_full", "autotrack", {"spectrum": "full"}))
 
 # The clock of every FPS figure. "cpu" is this thread's CPU time: the trackers are single-threaded,
 # so on a dedicated core it equals wall time, and on a shared virtual machine it leaves out the time
@@ -167,8 +168,8 @@ def _ratios(fps: dict[str, float]) -> str:
     return "".join(f" {fps[label] / csrt:{w}.2f}" if label in fps else f" {'-':>{w}s}" for label, w in cells)
 
 
-def _has_fast_switch(name: str) -> bool:
-    return "fast" in {f.name for f in dataclasses.fields(adtrack.make_config(name))}
+def _has_fields(name: str, overrides: dict) -> bool:
+    return set(overrides) <= {f.name for f in dataclasses.fields(adtrack.make_config(name))}
 
 
 def scaled_box(box: np.ndarray, factor: float, frame_hw: tuple[int, int]) -> np.ndarray:
@@ -185,7 +186,7 @@ def scaled_box(box: np.ndarray, factor: float, frame_hw: tuple[int, int]) -> np.
 def speed_table(max_frames: int, repeat: int, names: list[str] | None, plain: bool = False,
                 interleave: bool = False, only: list[str] | None = None, box_scale: float = 1.0,
                 night: str | None = None) -> None:
-    trackers = TRACKERS + tuple(t for t in PLAIN if _has_fast_switch(t[1])) if plain else TRACKERS
+    trackers = TRACKERS + tuple(t for t in PLAIN if _has_fields(t[1], t[2])) if plain else TRACKERS
     if only:  # CSRT stays: every ratio is to it
         trackers = tuple(t for t in trackers if t[0] in only or t[0] == "opencv_csrt")
     seqs = shared_sequences()

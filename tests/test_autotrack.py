@@ -278,6 +278,7 @@ def test_registered_with_reference_defaults() -> None:
     assert (c.output_sigma_factor, c.scale_sigma_factor, c.newton_iterations) == (0.06, 0.5, 5)
     assert (c.min_image_sample_size, c.max_image_sample_size) == (22500.0, 40000.0)
     assert c.mu_norm == "element" and c.resize == "opencv24"
+    assert c.spectrum == "half"  # the one departure on by default (the reference: "full")
     with pytest.raises(dataclasses.FrozenInstanceError):
         c.zeta = 1.0  # type: ignore[misc]
 
@@ -336,8 +337,12 @@ def _occluded(clip, i: int) -> np.ndarray:
     return frame
 
 
-def test_update_skipped_while_the_target_is_covered(clip) -> None:
-    tracker = adtrack.create("autotrack")
+# Which covered frames skip is noise-driven (spec section 8 Q1): on 8 clips (seeds 1-8) full spectra
+# skipped 7 and half spectra 9 of the 32 covered frames; these clips skip in 3 of 4 with each.
+@pytest.mark.parametrize("spectrum, seed", [("full", 3), ("half", 6)])
+def test_update_skipped_while_the_target_is_covered(clip, spectrum: str, seed: int) -> None:
+    clip = clip if seed == 3 else make_sequence(seed=seed, n_frames=40)
+    tracker = adtrack.create("autotrack", spectrum=spectrum)
     tracker.init(clip.frame(0), clip.init_box)
     for i in range(1, 20):
         tracker.update(clip.frame(i))
@@ -357,7 +362,7 @@ def test_update_skipped_while_the_target_is_covered(clip) -> None:
     assert sum(skipped) >= 3
     assert tracker.skipped_updates == before + sum(skipped)
     # with an unreachable threshold the same frames train the filter
-    never = adtrack.create("autotrack", phi=1e9)
+    never = adtrack.create("autotrack", phi=1e9, spectrum=spectrum)
     never.init(clip.frame(0), clip.init_box)
     for i in range(1, 24):
         never.update(clip.frame(i) if i < 20 else _occluded(clip, i))
@@ -410,21 +415,24 @@ fidelity = importlib.util.module_from_spec(_SPEC)
 sys.modules[_SPEC.name] = fidelity
 _SPEC.loader.exec_module(fidelity)  # type: ignore[union-attr]
 
-# (dataset, sequence, leading frames equal to the published boxes to the pixel). Measured with this
-# port; spec section 11's throw-away port matched 8 / 36 / 18 / 36 / 27. Beyond these the response
-# variation's chaos (spec section 8 Q1) makes the runs drift apart (benchmarks/fidelity.py).
-EXACT = [("UAV123_10fps", "wakeboard7", 17), ("UAV123_10fps", "building5", 40),
-         ("UAV123_10fps", "car14", 30), ("UAV123_10fps", "car16_1", 27), ("UAVDT", "S0601", 18)]
+# (dataset, sequence, leading frames equal to the published boxes to the pixel on full spectra, on
+# half spectra). Measured with this port; spec section 11's throw-away port matched 8 / 36 / 18 / 36 /
+# 27. Beyond these the response variation's chaos (spec section 8 Q1) makes the runs drift apart
+# (benchmarks/fidelity.py).
+EXACT = [("UAV123_10fps", "wakeboard7", 17, 8), ("UAV123_10fps", "building5", 40, 40),
+         ("UAV123_10fps", "car14", 30, 30), ("UAV123_10fps", "car16_1", 27, 40), ("UAVDT", "S0601", 18, 18)]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("dataset, sequence, exact", EXACT)
-def test_first_frames_equal_the_published_boxes(shared: Path, dataset: str, sequence: str,
-                                                exact: int) -> None:
+@pytest.mark.parametrize("spectrum", ["full", "half"])
+@pytest.mark.parametrize("dataset, sequence, exact_full, exact_half", EXACT)
+def test_first_frames_equal_the_published_boxes(shared: Path, dataset: str, sequence: str, exact_full: int,
+                                                exact_half: int, spectrum: str) -> None:
     if not (shared / "data" / "sequences" / dataset / sequence).is_dir():
         pytest.skip(f"shared sequence {dataset}/{sequence} missing")
+    exact = exact_full if spectrum == "full" else exact_half
     row = fidelity.evaluate(dataset, sequence, max_frames=exact, with_csrt=False, root=shared,
-                            tracker="autotrack")
+                            tracker="autotrack", spectrum=spectrum)
     diff = np.abs(row.ours - row.theirs).max(axis=1)
     first = int(np.argmax(diff >= 0.5)) + 1
     assert (diff < 0.5).all(), f"{sequence}: frame {first} differs from MATLAB by {diff.max()} px"

@@ -57,9 +57,10 @@ from .base import Tracker
 
 @dataclass(frozen=True)
 class AutoTrackConfig:
-    """AutoTrack's parameters; defaults are the authors' code (spec §2). No field departs from it by
-    default; ``mu_norm="spectral"`` selects the repository's later (HEAD) mu line, ``resize="opencv"``
-    the installed cv2 instead of OpenCV 2.4.2's arithmetic."""
+    """AutoTrack's parameters; defaults are the authors' code (spec §2) but for ``spectrum="half"``
+    (about 30% faster; ``"full"`` is the reference's arithmetic). ``mu_norm="spectral"`` selects the
+    repository's later (HEAD) mu line, ``resize="opencv"`` the installed cv2 instead of OpenCV 2.4.2's
+    arithmetic."""
 
     features: tuple[str, ...] = ("gray", "fhog", "cn")  # colour video; grey video drops "cn" (RUN:13-32)
     cn_table_path: str | None = None  # CNnorm table; None = the package's lookup (RUN:18)
@@ -87,8 +88,9 @@ class AutoTrackConfig:
     # published results, 54356ca AT:268); "spectral" = ||g_f(:,:,D) - g_pre(:,:,D)||_2 (HEAD e9b34ae)
     mu_norm: MuNorm = "element"
     # spectra: "full" = the reference's (H, W, D) complex spectra, a complex h; "half" = rfft2 halves
-    # (W//2 + 1 columns) throughout, a real h (a departure: different rounding, about half the work)
-    spectrum: Spectrum = "full"
+    # (W//2 + 1 columns) throughout, a real h: a departure (other rounding; as close to the published
+    # boxes, benchmarks/fidelity.py), the default for about half the ADMM and FFT work
+    spectrum: Spectrum = "half"
     num_scales: int = 33  # scale samples (RUN:74)
     scale_step: float = 1.03  # ratio between scale samples (RUN:75)
     scale_sigma_factor: float = 0.5  # scale label sigma / sqrt(num_scales) (RUN:73)
