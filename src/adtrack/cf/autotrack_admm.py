@@ -336,7 +336,7 @@ def train_autotrack(xf: np.ndarray, yf: np.ndarray, g_pre: np.ndarray, w: np.nda
         lhd = (T / (w2 + gamma * T)).astype(np.float32)
         if half:  # h real: irfft2, the real scaling (float32 products), rfft2
             h = irfft2(v, (h_dim, w_dim))
-            np.multiply(h, lhd[:, :, None], out=h)
+            _scale_rows(h, lhd)
             h_f = np.ascontiguousarray(rfft2(h), dtype=np.complex64)
         else:
             ifft2(v, out=v)
@@ -447,15 +447,17 @@ def _scaled_sum(g, l_f, gamma, out):  # pragma: no cover - numba
 
 @numba.njit(cache=True)
 def _scale_rows(x, lhd):  # pragma: no cover - numba
-    """``x = lhd .* x`` in place, the real (H, W) ``lhd`` broadcast over the channels."""
-    n_rows, n_cols, n_ch = x.shape
-    xv = x.reshape(n_rows, n_cols, n_ch).view(np.float32)
+    """``x = lhd .* x`` in place, the real (H, W) ``lhd`` broadcast over the channels; ``x`` is
+    (H, W, D) complex64 (both parts scaled) or float32."""
+    n_rows, n_cols = lhd.shape
+    xv = x.reshape(-1).view(np.float32)
+    m = xv.size // (n_rows * n_cols)  # floats per (i, j): 2 D or D
     for i in range(n_rows):
         for j in range(n_cols):
             s = lhd[i, j]
-            row = xv[i, j]
-            for t in range(2 * n_ch):
-                row[t] = s * row[t]
+            base = (i * n_cols + j) * m
+            for t in range(base, base + m):
+                xv[t] = s * xv[t]
 
 
 @numba.njit(cache=True)
