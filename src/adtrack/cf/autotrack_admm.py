@@ -326,13 +326,16 @@ def train_autotrack(xf: np.ndarray, yf: np.ndarray, g_pre: np.ndarray, w: np.nda
     mu: float | np.float32 = float(mu0)
     gamma = float(settings.gamma)
     last = settings.iterations - 1
+    gamma_l = np.float32(0.0)  # the previous iteration's l-step, done in this g-step's pass
     for it in range(settings.iterations):
         c1, c2, c3, c4, tgm = _coefficients(gamma, mu, T)
-        _g_step(xf, y, h_f, l_f, gp, s_xx, sgx, c1, c2, c3, c4, tgm, g)
+        # l = l + gamma_prev (g_prev - h) (from iteration 2), then g, then v = gamma (g + l) for the
+        # h-step (not after the last): one pass over the spectra
+        _g_step(xf, y, h_f, l_f, gp, s_xx, sgx, c1, c2, c3, c4, tgm, g, it > 0, gamma_l, it < last,
+                np.float32(gamma), v)
         if it == last:
             break  # the reference's last h-, mu- and l-steps do not reach g_f: skipped (same g_f)
         # h-step: h = T ./ (lambda w^2 + gamma T) .* ifft2(gamma (g + l)); h_f = fft2(h)
-        _scaled_sum(g, l_f, np.float32(gamma), v)
         lhd = (T / (w2 + gamma * T)).astype(np.float32)
         if half:  # h real: irfft2, the real scaling (float32 products), rfft2
             h = irfft2(v, (h_dim, w_dim))
@@ -347,7 +350,7 @@ def train_autotrack(xf: np.ndarray, yf: np.ndarray, g_pre: np.ndarray, w: np.nda
             nrm = delta_g_norm(g, gp, settings.mu_norm, w_dim)
             z = np.float32(np.float32(nrm * nrm) / np.float32(2.0 * settings.epsilon))
             mu = np.float32(np.float32(ref_mu) - z)
-        _l_update(l_f, g, h_f, np.float32(gamma))
+        gamma_l = np.float32(gamma)  # l = l + gamma (g - h) with this h, in the next g-step
         gamma = min(settings.beta * gamma, settings.gamma_max)
     return g
 
@@ -377,7 +380,8 @@ def _init_sums(xf, g_pre, s_xx, sgx):  # pragma: no cover - numba
 
 
 @numba.njit(cache=True)
-def _g_step(xf, yf, h_f, l_f, g_pre, s_xx, sgx, c1, c2, c3, c4, tgm, out):  # pragma: no cover - numba
+def _g_step(xf, yf, h_f, l_f, g_pre, s_xx, sgx, c1, c2, c3, c4, tgm, out, update_l, gamma_l, write_v,
+            gamma_v, v):  # pragma: no cover - numba
     """The Sherman-Morrison g-step of ``AT:254-259`` in its operation order, per frequency::
 
         g = ((c1 (y x) - c2 l) + c3 h) + c4 g_pre
@@ -385,6 +389,11 @@ def _g_step(xf, yf, h_f, l_f, g_pre, s_xx, sgx, c1, c2, c3, c4, tgm, out):  # pr
 
     with ``Shx = sum_d conj(x) h``, ``Slx = sum_d conj(x) l`` in the fixed vector order of
     :mod:`.lanes` (the last ``n_ch % 8`` channels after, in order); complex64 throughout.
+
+    Fused with its neighbours, per frequency (the same operations as separate passes, the same bits):
+    with ``update_l`` first the previous l-step ``l = l + gamma_l (out - h)`` (``out`` still holding the
+    previous g), with ``write_v`` after it the h-step's input ``v = gamma_v (g + l)``; both act on the
+    (re, im) parts.
     """
     n_rows, n_cols, n_ch = xf.shape
     xv = xf.reshape(-1).view(np.float32)
@@ -394,6 +403,13 @@ def _g_step(xf, yf, h_f, l_f, g_pre, s_xx, sgx, c1, c2, c3, c4, tgm, out):  # pr
     for i in range(n_rows):
         for j in range(n_cols):
             off = 2 * (i * n_cols + j) * n_ch
+            if update_l:
+                for d in range(n_ch):
+                    gd = out[i, j, d]
+                    hd = h_f[i, j, d]
+                    ld = l_f[i, j, d]
+                    l_f[i, j, d] = complex(ld.real + gamma_l * (gd.real - hd.real),
+                                           ld.imag + gamma_l * (gd.imag - hd.imag))
             shr, shi, slr, sli = conj_dot2(xv, hv, lv, off, n_ch)
             for d in range(c8, n_ch):  # the channels past the vector groups, in order
                 a = xf[i, j, d].real
@@ -432,17 +448,11 @@ def _g_step(xf, yf, h_f, l_f, g_pre, s_xx, sgx, c1, c2, c3, c4, tgm, out):  # pr
                 ur = ur + c3 * (a * shr - b * shi)
                 ui = ui + c3 * (a * shi + b * shr)
                 out[i, j, d] = complex(tr - ur / den, ti - ui / den)
-
-
-@numba.njit(cache=True)
-def _scaled_sum(g, l_f, gamma, out):  # pragma: no cover - numba
-    """``out = gamma (g + l)`` (complex64)."""
-    # on the float (re, im) views: the same operations per part, in a loop LLVM vectorises
-    a = g.reshape(-1).view(np.float32)
-    b = l_f.reshape(-1).view(np.float32)
-    o = out.reshape(-1).view(np.float32)
-    for k in range(a.size):
-        o[k] = gamma * (a[k] + b[k])
+            if write_v:
+                for d in range(n_ch):
+                    gd = out[i, j, d]
+                    ld = l_f[i, j, d]
+                    v[i, j, d] = complex(gamma_v * (gd.real + ld.real), gamma_v * (gd.imag + ld.imag))
 
 
 @numba.njit(cache=True)
@@ -459,12 +469,3 @@ def _scale_rows(x, lhd):  # pragma: no cover - numba
             for t in range(base, base + m):
                 xv[t] = s * xv[t]
 
-
-@numba.njit(cache=True)
-def _l_update(l_f, g, h_f, gamma):  # pragma: no cover - numba
-    """``l = l + gamma (g - h)`` in place (complex64)."""
-    a = l_f.reshape(-1).view(np.float32)
-    b = g.reshape(-1).view(np.float32)
-    c = h_f.reshape(-1).view(np.float32)
-    for k in range(a.size):
-        a[k] = a[k] + gamma * (b[k] - c[k])
