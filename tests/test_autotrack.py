@@ -19,6 +19,7 @@ from adtrack.cf.autotrack_admm import (
     delta_g_norm,
     init_reg_window,
     response_variation,
+    scale_rows,
     spectral_norm,
     train_autotrack,
     update_ref_mu,
@@ -246,6 +247,22 @@ def test_half_spectrum_admm_agrees_with_the_full_one(frame: int) -> None:
     np.testing.assert_allclose(half, full[:, :6], atol=2e-5 * scale, rtol=0)
     with pytest.raises(ValueError, match="half spectrum .* has 6 columns"):
         train_autotrack(xf, yf, g_pre, w, mu0, ref_mu, AutoTrackADMM(spectrum="half"))
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.complex64])
+def test_scale_rows_is_numpys_product(dtype: type) -> None:
+    rng = np.random.default_rng(5)
+    x = rng.normal(size=(6, 5, 7)).astype(np.float32)
+    if dtype is np.complex64:
+        x = (x + 1j * rng.normal(size=x.shape)).astype(np.complex64)
+    weights = rng.random((6, 5)).astype(np.float32)
+    expected = x * weights[:, :, None]
+    scale_rows(x, weights)
+    assert x.tobytes() == expected.tobytes()
+    with pytest.raises(ValueError, match="float32 weights of shape"):
+        scale_rows(x, weights.astype(np.float64))
+    with pytest.raises(ValueError, match="C-contiguous"):
+        scale_rows(x[:, ::2], weights[:, ::2])
 
 
 # -- scale filter ---------------------------------------------------------------------------------

@@ -455,6 +455,19 @@ def _g_step(xf, yf, h_f, l_f, g_pre, s_xx, sgx, c1, c2, c3, c4, tgm, out, update
                     v[i, j, d] = complex(gamma_v * (gd.real + ld.real), gamma_v * (gd.imag + ld.imag))
 
 
+def scale_rows(x: np.ndarray, weights: np.ndarray) -> None:
+    """``x = weights .* x`` in place: a real (H, W) float32 ``weights`` over the channels of a
+    C-contiguous (H, W, D) float32 or complex64 ``x`` (float32 products, as numpy's, without its slow
+    broadcast loop)."""
+    if x.ndim != 3 or x.dtype not in (np.float32, np.complex64) or not x.flags.c_contiguous:
+        raise ValueError(f"scale_rows needs a C-contiguous (H, W, D) float32 or complex64 array, got "
+                         f"{x.dtype} {x.shape}")
+    if weights.dtype != np.float32 or weights.shape != x.shape[:2]:
+        raise ValueError(f"scale_rows needs float32 weights of shape {x.shape[:2]}, got {weights.dtype} "
+                         f"{weights.shape}")
+    _scale_rows(x, weights)
+
+
 @numba.njit(cache=True)
 def _scale_rows(x, lhd):  # pragma: no cover - numba
     """``x = lhd .* x`` in place, the real (H, W) ``lhd`` broadcast over the channels; ``x`` is

@@ -39,6 +39,7 @@ from ..cf.autotrack_admm import (
     Spectrum,
     init_reg_window,
     response_variation,
+    scale_rows,
     train_autotrack,
     update_ref_mu,
     variation_window,
@@ -236,7 +237,7 @@ class AutoTrack(Tracker):
         h, w = self.use_sz
         if x.shape[0] != h or x.shape[1] != w:
             x = np.ascontiguousarray(x[:h, :w])
-        np.multiply(x, self.window[:, :, None], out=x)  # float32 products: the same on every CPU
+        scale_rows(x, self.window)  # x .* window, float32 products: the same on every CPU
         return np.ascontiguousarray(rfft2(x) if self._half else fft2(x), dtype=np.complex64)
 
     def _train(self, xf: np.ndarray, mu0: float, ref_mu: np.float32 | None) -> None:
