@@ -251,8 +251,9 @@ class ADMMWorkspace:
     def get(self, shape: tuple[int, ...]) -> dict[str, np.ndarray]:
         if self.shape != shape:
             h, w = shape[0], shape[1]
-            self.arrays = {name: np.empty(shape, np.complex64) for name in ("g", "h", "l", "sgx", "v")}
+            self.arrays = {name: np.empty(shape, np.complex64) for name in ("g", "h", "l", "v")}
             self.arrays["s_xx"] = np.empty((h, w), np.float32)
+            self.arrays["s_gx"] = np.empty((h, w), np.complex64)
             self.shape = shape
         return self.arrays
 
@@ -316,10 +317,10 @@ def train_autotrack(xf: np.ndarray, yf: np.ndarray, g_pre: np.ndarray, w: np.nda
                          f"has {w_dim // 2 + 1 if half else w_dim} columns, got shape {xf.shape}")
     ws = (workspace or ADMMWorkspace()).get(xf.shape)
     T = h_dim * w_dim
-    g, h_f, l_f, sgx, v, s_xx = ws["g"], ws["h"], ws["l"], ws["sgx"], ws["v"], ws["s_xx"]
+    g, h_f, l_f, v, s_xx, s_gx = ws["g"], ws["h"], ws["l"], ws["v"], ws["s_xx"], ws["s_gx"]
     h_f[...] = 0
     l_f[...] = 0
-    _init_sums(xf, np.ascontiguousarray(g_pre, dtype=np.complex64), s_xx, sgx)
+    _init_sums(xf, np.ascontiguousarray(g_pre, dtype=np.complex64), s_xx, s_gx)
     y = np.ascontiguousarray(yf, dtype=np.complex64)
     gp = np.ascontiguousarray(g_pre, dtype=np.complex64)
     w2 = settings.lam * (w * w)  # double, as lhd = T ./ (lambda * w.^2 + gamma * T)
@@ -331,7 +332,7 @@ def train_autotrack(xf: np.ndarray, yf: np.ndarray, g_pre: np.ndarray, w: np.nda
         c1, c2, c3, c4, tgm = _coefficients(gamma, mu, T)
         # l = l + gamma_prev (g_prev - h) (from iteration 2), then g, then v = gamma (g + l) for the
         # h-step (not after the last): one pass over the spectra
-        _g_step(xf, y, h_f, l_f, gp, s_xx, sgx, c1, c2, c3, c4, tgm, g, it > 0, gamma_l, it < last,
+        _g_step(xf, y, h_f, l_f, gp, s_xx, s_gx, c1, c2, c3, c4, tgm, g, it > 0, gamma_l, it < last,
                 np.float32(gamma), v)
         if it == last:
             break  # the reference's last h-, mu- and l-steps do not reach g_f: skipped (same g_f)
@@ -356,8 +357,9 @@ def train_autotrack(xf: np.ndarray, yf: np.ndarray, g_pre: np.ndarray, w: np.nda
 
 
 @numba.njit(cache=True)
-def _init_sums(xf, g_pre, s_xx, sgx):  # pragma: no cover - numba
-    """``S_xx = sum_d conj(x) x`` (real), ``Sgx_pre = x .* sum_d conj(x) g_pre``, summed over d in order."""
+def _init_sums(xf, g_pre, s_xx, s_gx):  # pragma: no cover - numba
+    """``S_xx = sum_d conj(x) x`` (real) and ``sum_d conj(x) g_pre``, summed over d in order (the g-step
+    forms ``Sgx_pre = x .* sum_d conj(x) g_pre`` per channel)."""
     n_rows, n_cols, n_ch = xf.shape
     for i in range(n_rows):
         for j in range(n_cols):
@@ -373,14 +375,11 @@ def _init_sums(xf, g_pre, s_xx, sgx):  # pragma: no cover - numba
                 gr += a * c + b * e  # conj(x) g
                 gi += a * e - b * c
             s_xx[i, j] = sr
-            for d in range(n_ch):
-                a = xf[i, j, d].real
-                b = xf[i, j, d].imag
-                sgx[i, j, d] = complex(a * gr - b * gi, a * gi + b * gr)
+            s_gx[i, j] = complex(gr, gi)
 
 
 @numba.njit(cache=True)
-def _g_step(xf, yf, h_f, l_f, g_pre, s_xx, sgx, c1, c2, c3, c4, tgm, out, update_l, gamma_l, write_v,
+def _g_step(xf, yf, h_f, l_f, g_pre, s_xx, s_gx, c1, c2, c3, c4, tgm, out, update_l, gamma_l, write_v,
             gamma_v, v):  # pragma: no cover - numba
     """The Sherman-Morrison g-step of ``AT:254-259`` in its operation order, per frequency::
 
@@ -425,6 +424,8 @@ def _g_step(xf, yf, h_f, l_f, g_pre, s_xx, sgx, c1, c2, c3, c4, tgm, out, update
             yr = yf[i, j].real
             yi = yf[i, j].imag
             s = s_xx[i, j]
+            gxr = s_gx[i, j].real
+            gxi = s_gx[i, j].imag
             syr = s * yr  # S_xx .* yf (S_xx is real)
             syi = s * yi
             den = s + tgm
@@ -441,8 +442,9 @@ def _g_step(xf, yf, h_f, l_f, g_pre, s_xx, sgx, c1, c2, c3, c4, tgm, out, update
                 tr = tr + c4 * g_pre[i, j, d].real
                 ti = ti + c4 * g_pre[i, j, d].imag
                 # c1 (x (S_xx y)) + c4 Sgx - c2 (x Slx) + c3 (x Shx)
-                ur = c1 * (a * syr - b * syi) + c4 * sgx[i, j, d].real
-                ui = c1 * (a * syi + b * syr) + c4 * sgx[i, j, d].imag
+                # Sgx_pre = x .* sum_d conj(x) g_pre, formed here in single (not stored)
+                ur = c1 * (a * syr - b * syi) + c4 * (a * gxr - b * gxi)
+                ui = c1 * (a * syi + b * syr) + c4 * (a * gxi + b * gxr)
                 ur = ur - c2 * (a * slr - b * sli)
                 ui = ui - c2 * (a * sli + b * slr)
                 ur = ur + c3 * (a * shr - b * shi)
