@@ -249,6 +249,19 @@ def test_half_spectrum_admm_agrees_with_the_full_one(frame: int) -> None:
         train_autotrack(xf, yf, g_pre, w, mu0, ref_mu, AutoTrackADMM(spectrum="half"))
 
 
+def test_lhd_kernel_has_numpys_bits() -> None:
+    from adtrack.cf.autotrack_admm import _lhd_kernel
+
+    rng = np.random.default_rng(4)
+    w, rows, cols = init_reg_window((30, 40), (9, 13))
+    w[rows, cols] = rng.random((9, 13)) * 0.5
+    for lam, gamma in ((1.0, 1.0), (0.5, 10.0), (3.7, 1e4)):
+        expected = (1200 / (lam * (w * w) + gamma * 1200)).astype(np.float32)  # the reference's order
+        out = np.empty_like(expected)
+        _lhd_kernel(w, lam, gamma * 1200, 1200.0, out)
+        assert out.tobytes() == expected.tobytes()
+
+
 @pytest.mark.parametrize("dtype", [np.float32, np.complex64])
 def test_scale_rows_is_numpys_product(dtype: type) -> None:
     rng = np.random.default_rng(5)

@@ -323,7 +323,8 @@ def train_autotrack(xf: np.ndarray, yf: np.ndarray, g_pre: np.ndarray, w: np.nda
     _init_sums(xf, np.ascontiguousarray(g_pre, dtype=np.complex64), s_xx, s_gx)
     y = np.ascontiguousarray(yf, dtype=np.complex64)
     gp = np.ascontiguousarray(g_pre, dtype=np.complex64)
-    w2 = settings.lam * (w * w)  # double, as lhd = T ./ (lambda * w.^2 + gamma * T)
+    w = np.ascontiguousarray(w, dtype=np.float64)
+    lhd = np.empty((h_dim, w_dim), np.float32)
     mu: float | np.float32 = float(mu0)
     gamma = float(settings.gamma)
     last = settings.iterations - 1
@@ -337,7 +338,7 @@ def train_autotrack(xf: np.ndarray, yf: np.ndarray, g_pre: np.ndarray, w: np.nda
         if it == last:
             break  # the reference's last h-, mu- and l-steps do not reach g_f: skipped (same g_f)
         # h-step: h = T ./ (lambda w^2 + gamma T) .* ifft2(gamma (g + l)); h_f = fft2(h)
-        lhd = (T / (w2 + gamma * T)).astype(np.float32)
+        _lhd_kernel(w, float(settings.lam), gamma * T, float(T), lhd)
         if half:  # h real: irfft2, the real scaling (float32 products), rfft2
             h = irfft2(v, (h_dim, w_dim))
             _scale_rows(h, lhd)
@@ -354,6 +355,16 @@ def train_autotrack(xf: np.ndarray, yf: np.ndarray, g_pre: np.ndarray, w: np.nda
         gamma_l = np.float32(gamma)  # l = l + gamma (g - h) with this h, in the next g-step
         gamma = min(settings.beta * gamma, settings.gamma_max)
     return g
+
+
+@numba.njit(cache=True)
+def _lhd_kernel(w, lam, gamma_t, t, out):  # pragma: no cover - numba
+    """``out = single(T ./ (lambda * w.^2 + gamma * T))`` in double, as numpy evaluates it (same bits)."""
+    n_rows, n_cols = w.shape
+    for i in range(n_rows):
+        for j in range(n_cols):
+            w2 = lam * (w[i, j] * w[i, j])
+            out[i, j] = np.float32(t / (w2 + gamma_t))
 
 
 @numba.njit(cache=True)
