@@ -297,7 +297,8 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=1, help="runs per tracker; the best counts")
     parser.add_argument("--sequences", default="", help="comma-separated names (default: all shared)")
     parser.add_argument("--plain", action="store_true",
-                        help="also run the trackers' plain (fast=False) paths: before/after in one run")
+                        help="also run the trackers' plain (fast=False) paths and AutoTrack on full spectra "
+                             "(autotrack_full): before/after in one run")
     parser.add_argument("--clock", choices=tuple(CLOCKS), default="cpu",
                         help="time FPS by this thread's CPU time (default; robust to CPU steal) or wall time")
     parser.add_argument("--interleave", action="store_true",
