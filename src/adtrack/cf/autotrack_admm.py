@@ -1,8 +1,10 @@
 """AutoTrack's automatic spatio-temporal regularisation and its ADMM (``AutoTrack_optimized.m``).
 
-Spec sections cited as "§n" are those of ``docs/autotrack-spec.md`` (shared data). Everything here
-works on **full** (not half) spectra: the Fourier shift of the training sample and the complex h of
-the h-step make them slightly non-Hermitian, and the reference keeps every bin.
+Spec sections cited as "§n" are those of ``docs/autotrack-spec.md`` (shared data). The reference
+works on **full** spectra: the Fourier shift of the training sample and the complex h of the h-step
+make them slightly non-Hermitian, and it keeps every bin. ``spectrum="half"`` (a departure) keeps the
+``rfft2`` halves (H, W//2 + 1, D) instead: h is real (``irfft2``, the real scaling, ``rfft2``), so
+every spectrum is Hermitian and the other half is implied; about half the work.
 
 - :func:`init_reg_window`: ``init_regwindow.m``, the binary spatial weight (1e5 outside a
   ``reg_sz`` box of 1e-3 centred at index ``floor(n/2)``, 0-based).
@@ -28,10 +30,11 @@ from typing import Literal
 import numba
 import numpy as np
 
-from .fourier import fft2, ifft2
+from .fourier import fft2, half_to_full, ifft2, irfft2, rfft2
 from .lanes import conj_dot2
 
 MuNorm = Literal["element", "spectral"]
+Spectrum = Literal["full", "half"]
 _F32_MAX = np.float32(np.finfo(np.float32).max)
 
 
@@ -235,6 +238,7 @@ class AutoTrackADMM:
     beta: float = 10.0  # penalty growth per iteration
     gamma_max: float = 1e4
     mu_norm: MuNorm = "element"  # "element": g_f(D) (published results); "spectral": HEAD's line
+    spectrum: Spectrum = "full"  # "full": the reference's spectra; "half": rfft2 halves, a real h
 
 
 @dataclass
@@ -247,8 +251,9 @@ class ADMMWorkspace:
     def get(self, shape: tuple[int, ...]) -> dict[str, np.ndarray]:
         if self.shape != shape:
             h, w = shape[0], shape[1]
-            self.arrays = {name: np.empty(shape, np.complex64) for name in ("g", "h", "l", "sgx", "v")}
+            self.arrays = {name: np.empty(shape, np.complex64) for name in ("g", "h", "l", "v")}
             self.arrays["s_xx"] = np.empty((h, w), np.float32)
+            self.arrays["s_gx"] = np.empty((h, w), np.complex64)
             self.shape = shape
         return self.arrays
 
@@ -267,6 +272,29 @@ def _coefficients(gamma: float, mu: float | np.float32, T: int) -> tuple[np.floa
             np.float32(float(mu) / gm), np.float32(T * gm))
 
 
+def delta_g_norm(g: np.ndarray, g_pre: np.ndarray, mu_norm: MuNorm, width: int) -> np.float32:
+    """The mu step's ``norm(dg)`` in single, ``dg = g - g_pre`` of full or half spectra.
+
+    ``"element"``: ``|dg(D)|`` at MATLAB's linear index D (column-major (row, col, channel), old
+    AT:268); ``"spectral"``: ``norm(dg(:, :, D), 2)``. ``width`` is the spatial W: with half spectra
+    (W//2 + 1 columns) an element of the other half is the conjugate of its mirror, and the spectral
+    norm is taken of the Hermitian completion (:func:`~.fourier.half_to_full`), so both are the values
+    of the full spectra the halves stand for.
+    """
+    h_dim, n_cols, d_dim = g.shape
+    if mu_norm == "element":
+        lin = d_dim - 1
+        row, col, ch = lin % h_dim, (lin // h_dim) % width, lin // (h_dim * width)
+        if col >= n_cols:  # |conj(a) - conj(b)| = |a - b|: the mirrored element, same bits
+            row, col = (-row) % h_dim, width - col
+        d = g[row, col, ch] - g_pre[row, col, ch]
+        return np.float32(np.hypot(np.float32(d.real), np.float32(d.imag)))
+    dg = g[:, :, -1] - g_pre[:, :, -1]
+    if n_cols != width:
+        dg = half_to_full(dg, width)
+    return np.float32(spectral_norm(dg))
+
+
 def train_autotrack(xf: np.ndarray, yf: np.ndarray, g_pre: np.ndarray, w: np.ndarray, mu0: float,
                     ref_mu: np.float32 | None, settings: AutoTrackADMM,
                     workspace: ADMMWorkspace | None = None) -> np.ndarray:
@@ -276,54 +304,73 @@ def train_autotrack(xf: np.ndarray, yf: np.ndarray, g_pre: np.ndarray, w: np.nda
     ``g_pre`` the previous filter (zeros in frame 1), ``w`` the (H, W) float64 spatial window. ``mu0``
     is the temporal weight of the first iteration (0 in frame 1, zeta later). With ``ref_mu`` given
     (frames >= 3) the weight after iterations 1..N-1 becomes ``ref_mu - z`` (spec §5.7 step 3).
+    With ``settings.spectrum == "half"`` the spectra ``xf``, ``yf``, ``g_pre`` and the result are
+    ``rfft2`` halves (W//2 + 1 columns; ``w`` stays (H, W)).
     Returns the workspace's ``g`` buffer (overwritten by the next call with the same workspace).
     """
     if xf.dtype != np.complex64 or xf.ndim != 3 or not xf.flags.c_contiguous:
         raise ValueError("train_autotrack needs a C-contiguous (H, W, D) complex64 sample")
+    half = settings.spectrum == "half"
+    h_dim, w_dim = w.shape
+    if xf.shape[:2] != (h_dim, w_dim // 2 + 1 if half else w_dim):
+        raise ValueError(f"train_autotrack: a {settings.spectrum} spectrum of the {w.shape} window "
+                         f"has {w_dim // 2 + 1 if half else w_dim} columns, got shape {xf.shape}")
     ws = (workspace or ADMMWorkspace()).get(xf.shape)
-    h_dim, w_dim, d_dim = xf.shape
     T = h_dim * w_dim
-    g, h_f, l_f, sgx, v, s_xx = ws["g"], ws["h"], ws["l"], ws["sgx"], ws["v"], ws["s_xx"]
+    g, h_f, l_f, v, s_xx, s_gx = ws["g"], ws["h"], ws["l"], ws["v"], ws["s_xx"], ws["s_gx"]
     h_f[...] = 0
     l_f[...] = 0
-    _init_sums(xf, np.ascontiguousarray(g_pre, dtype=np.complex64), s_xx, sgx)
+    _init_sums(xf, np.ascontiguousarray(g_pre, dtype=np.complex64), s_xx, s_gx)
     y = np.ascontiguousarray(yf, dtype=np.complex64)
     gp = np.ascontiguousarray(g_pre, dtype=np.complex64)
-    w2 = settings.lam * (w * w)  # double, as lhd = T ./ (lambda * w.^2 + gamma * T)
+    w = np.ascontiguousarray(w, dtype=np.float64)
+    lhd = np.empty((h_dim, w_dim), np.float32)
     mu: float | np.float32 = float(mu0)
     gamma = float(settings.gamma)
-    # MATLAB's linear index D of the 3-D array (old AT:268): column-major (row, col, channel)
-    lin = d_dim - 1
-    e_row, e_col, e_ch = lin % h_dim, (lin // h_dim) % w_dim, lin // T
     last = settings.iterations - 1
+    gamma_l = np.float32(0.0)  # the previous iteration's l-step, done in this g-step's pass
     for it in range(settings.iterations):
         c1, c2, c3, c4, tgm = _coefficients(gamma, mu, T)
-        _g_step(xf, y, h_f, l_f, gp, s_xx, sgx, c1, c2, c3, c4, tgm, g)
+        # l = l + gamma_prev (g_prev - h) (from iteration 2), then g, then v = gamma (g + l) for the
+        # h-step (not after the last): one pass over the spectra
+        _g_step(xf, y, h_f, l_f, gp, s_xx, s_gx, c1, c2, c3, c4, tgm, g, it > 0, gamma_l, it < last,
+                np.float32(gamma), v)
         if it == last:
             break  # the reference's last h-, mu- and l-steps do not reach g_f: skipped (same g_f)
         # h-step: h = T ./ (lambda w^2 + gamma T) .* ifft2(gamma (g + l)); h_f = fft2(h)
-        _scaled_sum(g, l_f, np.float32(gamma), v)
-        ifft2(v, out=v)
-        lhd = (T / (w2 + gamma * T)).astype(np.float32)
-        _scale_rows(v, lhd)
-        fft2(v, out=v)  # in place; v is then this iteration's h_f and the old h_f the next scratch
-        h_f, v = v, h_f
+        _lhd_kernel(w, float(settings.lam), gamma * T, float(T), lhd)
+        if half:  # h real: irfft2, the real scaling (float32 products), rfft2
+            h = irfft2(v, (h_dim, w_dim))
+            _scale_rows(h, lhd)
+            h_f = np.ascontiguousarray(rfft2(h), dtype=np.complex64)
+        else:
+            ifft2(v, out=v)
+            _scale_rows(v, lhd)
+            fft2(v, out=v)  # in place; v is then this iteration's h_f and the old h_f the next scratch
+            h_f, v = v, h_f
         if ref_mu is not None:  # after iterations 1..N-1 (frame > 2 && iter < admm_iterations)
-            if settings.mu_norm == "element":
-                d = g[e_row, e_col, e_ch] - gp[e_row, e_col, e_ch]
-                nrm = np.float32(np.hypot(np.float32(d.real), np.float32(d.imag)))
-            else:
-                nrm = np.float32(spectral_norm(g[:, :, -1] - gp[:, :, -1]))
+            nrm = delta_g_norm(g, gp, settings.mu_norm, w_dim)
             z = np.float32(np.float32(nrm * nrm) / np.float32(2.0 * settings.epsilon))
             mu = np.float32(np.float32(ref_mu) - z)
-        _l_update(l_f, g, h_f, np.float32(gamma))
+        gamma_l = np.float32(gamma)  # l = l + gamma (g - h) with this h, in the next g-step
         gamma = min(settings.beta * gamma, settings.gamma_max)
     return g
 
 
 @numba.njit(cache=True)
-def _init_sums(xf, g_pre, s_xx, sgx):  # pragma: no cover - numba
-    """``S_xx = sum_d conj(x) x`` (real), ``Sgx_pre = x .* sum_d conj(x) g_pre``, summed over d in order."""
+def _lhd_kernel(w, lam, gamma_t, t, out):  # pragma: no cover - numba
+    """``out = single(T ./ (lambda * w.^2 + gamma * T))`` in double, as numpy evaluates it (same bits)."""
+    n_rows, n_cols = w.shape
+    for i in range(n_rows):
+        for j in range(n_cols):
+            w2 = lam * (w[i, j] * w[i, j])
+            out[i, j] = np.float32(t / (w2 + gamma_t))
+
+
+@numba.njit(cache=True)
+def _init_sums(xf, g_pre, s_xx, s_gx):  # pragma: no cover - numba
+    """``S_xx = sum_d conj(x) x`` (real) and ``sum_d conj(x) g_pre``, summed over d in order (the g-step
+    forms ``Sgx_pre = x .* sum_d conj(x) g_pre`` per channel)."""
     n_rows, n_cols, n_ch = xf.shape
     for i in range(n_rows):
         for j in range(n_cols):
@@ -339,14 +386,12 @@ def _init_sums(xf, g_pre, s_xx, sgx):  # pragma: no cover - numba
                 gr += a * c + b * e  # conj(x) g
                 gi += a * e - b * c
             s_xx[i, j] = sr
-            for d in range(n_ch):
-                a = xf[i, j, d].real
-                b = xf[i, j, d].imag
-                sgx[i, j, d] = complex(a * gr - b * gi, a * gi + b * gr)
+            s_gx[i, j] = complex(gr, gi)
 
 
 @numba.njit(cache=True)
-def _g_step(xf, yf, h_f, l_f, g_pre, s_xx, sgx, c1, c2, c3, c4, tgm, out):  # pragma: no cover - numba
+def _g_step(xf, yf, h_f, l_f, g_pre, s_xx, s_gx, c1, c2, c3, c4, tgm, out, update_l, gamma_l, write_v,
+            gamma_v, v):  # pragma: no cover - numba
     """The Sherman-Morrison g-step of ``AT:254-259`` in its operation order, per frequency::
 
         g = ((c1 (y x) - c2 l) + c3 h) + c4 g_pre
@@ -354,6 +399,11 @@ def _g_step(xf, yf, h_f, l_f, g_pre, s_xx, sgx, c1, c2, c3, c4, tgm, out):  # pr
 
     with ``Shx = sum_d conj(x) h``, ``Slx = sum_d conj(x) l`` in the fixed vector order of
     :mod:`.lanes` (the last ``n_ch % 8`` channels after, in order); complex64 throughout.
+
+    Fused with its neighbours, per frequency (the same operations as separate passes, the same bits):
+    with ``update_l`` first the previous l-step ``l = l + gamma_l (out - h)`` (``out`` still holding the
+    previous g), with ``write_v`` after it the h-step's input ``v = gamma_v (g + l)``; both act on the
+    (re, im) parts.
     """
     n_rows, n_cols, n_ch = xf.shape
     xv = xf.reshape(-1).view(np.float32)
@@ -363,6 +413,13 @@ def _g_step(xf, yf, h_f, l_f, g_pre, s_xx, sgx, c1, c2, c3, c4, tgm, out):  # pr
     for i in range(n_rows):
         for j in range(n_cols):
             off = 2 * (i * n_cols + j) * n_ch
+            if update_l:
+                for d in range(n_ch):
+                    gd = out[i, j, d]
+                    hd = h_f[i, j, d]
+                    ld = l_f[i, j, d]
+                    l_f[i, j, d] = complex(ld.real + gamma_l * (gd.real - hd.real),
+                                           ld.imag + gamma_l * (gd.imag - hd.imag))
             shr, shi, slr, sli = conj_dot2(xv, hv, lv, off, n_ch)
             for d in range(c8, n_ch):  # the channels past the vector groups, in order
                 a = xf[i, j, d].real
@@ -378,6 +435,8 @@ def _g_step(xf, yf, h_f, l_f, g_pre, s_xx, sgx, c1, c2, c3, c4, tgm, out):  # pr
             yr = yf[i, j].real
             yi = yf[i, j].imag
             s = s_xx[i, j]
+            gxr = s_gx[i, j].real
+            gxi = s_gx[i, j].imag
             syr = s * yr  # S_xx .* yf (S_xx is real)
             syi = s * yi
             den = s + tgm
@@ -394,44 +453,45 @@ def _g_step(xf, yf, h_f, l_f, g_pre, s_xx, sgx, c1, c2, c3, c4, tgm, out):  # pr
                 tr = tr + c4 * g_pre[i, j, d].real
                 ti = ti + c4 * g_pre[i, j, d].imag
                 # c1 (x (S_xx y)) + c4 Sgx - c2 (x Slx) + c3 (x Shx)
-                ur = c1 * (a * syr - b * syi) + c4 * sgx[i, j, d].real
-                ui = c1 * (a * syi + b * syr) + c4 * sgx[i, j, d].imag
+                # Sgx_pre = x .* sum_d conj(x) g_pre, formed here in single (not stored)
+                ur = c1 * (a * syr - b * syi) + c4 * (a * gxr - b * gxi)
+                ui = c1 * (a * syi + b * syr) + c4 * (a * gxi + b * gxr)
                 ur = ur - c2 * (a * slr - b * sli)
                 ui = ui - c2 * (a * sli + b * slr)
                 ur = ur + c3 * (a * shr - b * shi)
                 ui = ui + c3 * (a * shi + b * shr)
                 out[i, j, d] = complex(tr - ur / den, ti - ui / den)
+            if write_v:
+                for d in range(n_ch):
+                    gd = out[i, j, d]
+                    ld = l_f[i, j, d]
+                    v[i, j, d] = complex(gamma_v * (gd.real + ld.real), gamma_v * (gd.imag + ld.imag))
 
 
-@numba.njit(cache=True)
-def _scaled_sum(g, l_f, gamma, out):  # pragma: no cover - numba
-    """``out = gamma (g + l)`` (complex64)."""
-    # on the float (re, im) views: the same operations per part, in a loop LLVM vectorises
-    a = g.reshape(-1).view(np.float32)
-    b = l_f.reshape(-1).view(np.float32)
-    o = out.reshape(-1).view(np.float32)
-    for k in range(a.size):
-        o[k] = gamma * (a[k] + b[k])
+def scale_rows(x: np.ndarray, weights: np.ndarray) -> None:
+    """``x = weights .* x`` in place: a real (H, W) float32 ``weights`` over the channels of a
+    C-contiguous (H, W, D) float32 or complex64 ``x`` (float32 products, as numpy's, without its slow
+    broadcast loop)."""
+    if x.ndim != 3 or x.dtype not in (np.float32, np.complex64) or not x.flags.c_contiguous:
+        raise ValueError(f"scale_rows needs a C-contiguous (H, W, D) float32 or complex64 array, got "
+                         f"{x.dtype} {x.shape}")
+    if weights.dtype != np.float32 or weights.shape != x.shape[:2]:
+        raise ValueError(f"scale_rows needs float32 weights of shape {x.shape[:2]}, got {weights.dtype} "
+                         f"{weights.shape}")
+    _scale_rows(x, weights)
 
 
 @numba.njit(cache=True)
 def _scale_rows(x, lhd):  # pragma: no cover - numba
-    """``x = lhd .* x`` in place, the real (H, W) ``lhd`` broadcast over the channels."""
-    n_rows, n_cols, n_ch = x.shape
-    xv = x.reshape(n_rows, n_cols, n_ch).view(np.float32)
+    """``x = lhd .* x`` in place, the real (H, W) ``lhd`` broadcast over the channels; ``x`` is
+    (H, W, D) complex64 (both parts scaled) or float32."""
+    n_rows, n_cols = lhd.shape
+    xv = x.reshape(-1).view(np.float32)
+    m = xv.size // (n_rows * n_cols)  # floats per (i, j): 2 D or D
     for i in range(n_rows):
         for j in range(n_cols):
             s = lhd[i, j]
-            row = xv[i, j]
-            for t in range(2 * n_ch):
-                row[t] = s * row[t]
+            base = (i * n_cols + j) * m
+            for t in range(base, base + m):
+                xv[t] = s * xv[t]
 
-
-@numba.njit(cache=True)
-def _l_update(l_f, g, h_f, gamma):  # pragma: no cover - numba
-    """``l = l + gamma (g - h)`` in place (complex64)."""
-    a = l_f.reshape(-1).view(np.float32)
-    b = g.reshape(-1).view(np.float32)
-    c = h_f.reshape(-1).view(np.float32)
-    for k in range(a.size):
-        a[k] = a[k] + gamma * (b[k] - c[k])
