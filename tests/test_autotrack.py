@@ -367,31 +367,37 @@ def _occluded(clip, i: int) -> np.ndarray:
     return frame
 
 
-# Which covered frames skip is noise-driven (spec section 8 Q1): on 8 clips (seeds 1-8) full spectra
-# skipped 7 and half spectra 9 of the 32 covered frames; these clips skip in 3 of 4 with each.
-@pytest.mark.parametrize("spectrum, seed", [("full", 3), ("half", 6)])
-def test_update_skipped_while_the_target_is_covered(clip, spectrum: str, seed: int) -> None:
-    clip = clip if seed == 3 else make_sequence(seed=seed, n_frames=40)
-    tracker = adtrack.create("autotrack", spectrum=spectrum)
-    tracker.init(clip.frame(0), clip.init_box)
-    for i in range(1, 20):
-        tracker.update(clip.frame(i))
-    before = tracker.skipped_updates
-    skipped = []
-    for i in range(20, 24):  # the target is covered in frames 21-24 (1-based)
-        g_before = tracker.g_f.copy()
-        tracker.update(_occluded(clip, i))
-        skipped.append(tracker.last_update_skipped)
-        if tracker.last_update_skipped:
-            assert tracker.last_eta >= tracker.config.phi
-            assert tracker.last_ref_mu == 50.0
-            np.testing.assert_array_equal(tracker.g_f, g_before)  # the filter is frozen
-        else:
-            assert tracker.last_eta < tracker.config.phi
-            assert not np.array_equal(tracker.g_f, g_before)
-    assert sum(skipped) >= 3
-    assert tracker.skipped_updates == before + sum(skipped)
+# Which frames skip is noise-driven (spec section 8 Q1): the rule is checked over eight clips, not on a
+# chosen one. Measured (seeds 1-8): full spectra skip 9 of the 32 covered frames and 28 of the 280
+# others, half spectra 12 of 32 and 32 of 280.
+@pytest.mark.parametrize("spectrum", ["full", "half"])
+def test_update_skipped_while_the_target_is_covered(spectrum: str) -> None:
+    covered_skips = other_skips = n_covered = n_other = 0
+    for seed in range(1, 9):
+        clip = make_sequence(seed=seed, n_frames=40)
+        tracker = adtrack.create("autotrack", spectrum=spectrum)
+        tracker.init(clip.frame(0), clip.init_box)
+        for i in range(1, 40):
+            covered = 20 <= i < 24  # the target is covered in frames 21-24 (1-based)
+            before, g_before = tracker.skipped_updates, tracker.g_f.copy()
+            tracker.update(_occluded(clip, i) if covered else clip.frame(i))
+            if tracker.last_update_skipped:
+                assert tracker.last_eta >= tracker.config.phi
+                assert tracker.last_ref_mu == 50.0
+                np.testing.assert_array_equal(tracker.g_f, g_before)  # the filter is frozen
+            elif tracker.last_eta is not None:
+                assert tracker.last_eta < tracker.config.phi
+                assert not np.array_equal(tracker.g_f, g_before)
+            assert tracker.skipped_updates == before + tracker.last_update_skipped
+            covered_skips += covered and tracker.last_update_skipped
+            other_skips += (not covered) and tracker.last_update_skipped
+            n_covered += covered
+            n_other += not covered
+    # covering the target makes a skip far likelier than an ordinary frame does
+    assert covered_skips / n_covered >= 0.2
+    assert covered_skips / n_covered >= 2.0 * other_skips / n_other
     # with an unreachable threshold the same frames train the filter
+    clip = make_sequence(seed=3, n_frames=40)
     never = adtrack.create("autotrack", phi=1e9, spectrum=spectrum)
     never.init(clip.frame(0), clip.init_box)
     for i in range(1, 24):
