@@ -201,11 +201,17 @@ def _tiled(a_re, a_im, b, out):  # pragma: no cover - numba
         for j in range(0, n16, _TILE_COLS):
             _tile(two, rows, a_re, a_im, b, out, i, j)
     if n16 < n:
-        edge = b[:, n16:]
+        # the last columns as C-contiguous copies, so that _accumulate and _swap_to have one
+        # signature (a strided view is a second specialization: ~1.5 s more to compile cold)
+        edge = np.ascontiguousarray(b[:, n16:])
         swapped = np.empty_like(edge)
         if two:
             _swap_to(edge, swapped)
-        _accumulate(a_re, a_im, edge, swapped, out[:, n16:])
+        res = np.empty((m, n - n16), dtype=out.dtype)
+        _accumulate(a_re, a_im, edge, swapped, res)
+        for r in range(m):
+            for c in range(n - n16):
+                out[r, n16 + c] = res[r, c]
 
 
 @numba.njit(cache=True, nogil=True)

@@ -682,8 +682,9 @@ def _linear_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, are
                     _hresize_row(s, i0, i1, w0, w1, row0)
                 have0 = r0
         if have1 != r1:
-            if r1 == r0:
-                row1[:] = row0
+            if r1 == r0:  # an element loop: an array-to-array slice assignment compiles numba's
+                for i in range(width + 1):  # shape-mismatch message (str formatting, ~2 s cold)
+                    row1[i] = row0[i]
             else:
                 _load_row(flat, min(max(top + r1, 0), bh - 1) * rs, ps, bw, cn, left, sw, s)
                 if cn == 3:

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import BadFrameError, ConfigError
 from .colornames import _as_rgb_uint8, colornames_planar, load_cn_table
-from .fhog import as_planar_float32, fhog_planar
+from .fhog import as_planar_float32, fhog_planar, fhog_stack
 from .gray import gray_planar
 
 __all__ = ["FEATURE_CHANNELS", "FeatureStack"]
@@ -74,7 +74,12 @@ class FeatureStack:
         out = np.empty(self.output_shape(arr.shape[0], arr.shape[1]), dtype=np.float32)
         for name in self.names:
             sl = self.channel_slices[name]
-            if name == "fhog":
+            if name == "fhog" and arr.dtype == np.uint8 and arr.ndim == 3:
+                # as a stack of one: the same kernel (and compiled signature) as the scale filter's
+                # fHOG, the same bits as fhog_planar, one kernel fewer to compile on a first run
+                out[:, :, sl] = fhog_stack(np.ascontiguousarray(arr)[None], cell,
+                                           approx_rsqrt=self.approx_rsqrt)[0]
+            elif name == "fhog":
                 out[:, :, sl] = fhog_planar(planar, cell, approx_rsqrt=self.approx_rsqrt)
             elif name == "gray":
                 out[:, :, sl] = gray_planar(planar, cell)
