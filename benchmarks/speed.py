@@ -14,6 +14,7 @@ other threads of the process spent, which must stay near zero for that clock to 
         [--clock cpu|wall] [--interleave]
     .venv/bin/python benchmarks/speed.py --memory   # peak memory of a 1920x1080 night run
     .venv/bin/python benchmarks/speed.py --first-call  # numba compilation cost, cold and warm cache
+    .venv/bin/python benchmarks/speed.py --cold-start [--precompile] [--repeat 2]  # to the first box
 """
 
 from __future__ import annotations
@@ -289,6 +290,44 @@ def first_call() -> None:
             print(f"{label}: import {out[0]} s, init + first update {out[1]} s, next update {out[2]} ms")
 
 
+# child of --cold-start: process start (the parent's clock, passed in the environment) to the first box
+_COLD_START_CHILD = """
+import os, resource, sys, time
+spawned = float(os.environ["ADTRACK_T_SPAWN"])
+import adtrack
+from adtrack.synthetic import make_sequence
+seq = make_sequence(night=sys.argv[1] == "night", n_frames=2)
+if sys.argv[2] == "precompile":
+    from adtrack.compile_cache import prepare
+    prepare(["adtrack"])  # as the CLI: on a cold cache, the notice and compiling on all cores
+tracker = adtrack.create("adtrack")
+tracker.init(seq.frame(0), seq.init_box)
+tracker.update(seq.frame(1))
+usage = resource.getrusage(resource.RUSAGE_SELF)
+children = resource.getrusage(resource.RUSAGE_CHILDREN)
+print(time.time() - spawned, usage.ru_utime + usage.ru_stime, children.ru_utime + children.ru_stime,
+      tracker.mode)
+"""
+
+
+def cold_start(repeat: int, precompile: bool) -> None:
+    """Seconds from process start to the first box of the default tracker, in fresh processes with an
+    empty temporary NUMBA_CACHE_DIR (a new machine), then again with the cache they left (warm)."""
+    how = "precompile" if precompile else "lazy"
+    print(f"cold start to the first box of adtrack ({how}), wall and CPU seconds (CPU of this "
+          "process + of its children)")
+    for mode in ("day", "night"):
+        for r in range(repeat):
+            with tempfile.TemporaryDirectory(prefix="nc-cold-") as cache:
+                for label in ("cold cache", "warm cache"):
+                    env = dict(os.environ, NUMBA_CACHE_DIR=cache, ADTRACK_T_SPAWN=repr(time.time()))
+                    out = subprocess.run([sys.executable, "-c", _COLD_START_CHILD, mode, how], env=env,
+                                         capture_output=True, text=True, check=True).stdout.split()
+                    wall, cpu, child_cpu = (float(v) for v in out[:3])
+                    print(f"  {mode:5s} run {r + 1} {label}: {wall:6.2f} s wall, {cpu:6.2f} + "
+                          f"{child_cpu:5.2f} s CPU ({out[3]} mode)")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -311,6 +350,11 @@ def main() -> None:
                         help="darken the frames with adtrack.synthetic.low_light first (failure cases)")
     parser.add_argument("--memory", action="store_true")
     parser.add_argument("--first-call", action="store_true")
+    parser.add_argument("--cold-start", action="store_true",
+                        help="seconds to the first box in fresh processes, empty numba cache (day, night)")
+    parser.add_argument("--precompile", action="store_true",
+                        help="with --cold-start: compile the kernels first, on all cores, as the CLI "
+                             "does (adtrack.compile_cache.prepare)")
     args = parser.parse_args()
     global CLOCK
     CLOCK = CLOCKS[args.clock]
@@ -322,6 +366,8 @@ def main() -> None:
             memory_run(args.max_frames)
         elif args.first_call:
             first_call()
+        elif args.cold_start:
+            cold_start(args.repeat, args.precompile)
         else:
             speed_table(args.max_frames, args.repeat, [s for s in args.sequences.split(",") if s] or None,
                         args.plain, args.interleave, [t for t in args.trackers.split(",") if t] or None,

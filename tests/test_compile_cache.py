@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +13,7 @@ import pytest
 from adtrack import compile_cache
 from adtrack.features import fhog
 
-NOTICE = "adtrack: compiling the trackers' kernels for this machine (once; about a minute)..."
+NOTICE = "adtrack: compiling the trackers' kernels for this machine (once; about half a minute)..."
 
 
 def test_cache_is_seen_once_kernels_ran() -> None:
@@ -33,3 +36,54 @@ def test_notice_only_when_the_cache_is_cold(
     assert compile_cache.kernels_cached()
     compile_cache.note_if_compiling(["adtrack"])
     assert capsys.readouterr().err == ""
+
+
+def test_manifest_signatures_are_numba_types() -> None:
+    manifest = json.loads(compile_cache.MANIFEST.read_text())
+    assert "adtrack" in manifest
+    for entries in manifest.values():
+        for entry in entries:
+            assert compile_cache._signature(entry["signature"]) is not None, entry
+
+
+def test_parts_split_the_kernels_by_module() -> None:
+    entries = compile_cache._parts(["adtrack", "bacf"], 1)[0]
+    parts = compile_cache._parts(["adtrack", "bacf"], 2)
+    assert sorted(map(str, entries)) == sorted(str(e) for part in parts for e in part)
+    modules = [{e["kernel"].rpartition(".")[0] for e in part} for part in parts]
+    assert not modules[0] & modules[1]
+    assert all(parts)
+
+
+# in a fresh process: which kernels the first box of each tracker (day and night) specializes after
+# the manifest's kernels were compiled or loaded (a warm cache loads and a cold one compiles them:
+# either way every compiled or loaded specialization is in the dispatchers' overloads)
+_FIRST_FRAME_AFTER_PRECOMPILE = """
+import gc, sys
+from numba.core.registry import CPUDispatcher
+from adtrack import compile_cache, registry, synthetic
+names = sys.argv[1].split(",")
+clips = [synthetic.make_sequence(night=night, n_frames=2) for night in (False, True)]
+def specializations():
+    return {(d.py_func.__module__ + "." + d.py_func.__name__, str(sig)) for d in gc.get_objects()
+            if isinstance(d, CPUDispatcher) and d.py_func.__module__.startswith("adtrack.")
+            for sig in d.overloads}
+compile_cache._compile(compile_cache._parts(names, 1)[0])
+before = specializations()
+for name in names:
+    for seq in clips:
+        t = registry.create(name)
+        t.init(seq.frame(0), seq.init_box)
+        t.update(seq.frame(1))
+print(sorted(specializations() - before))
+"""
+
+
+@pytest.mark.slow
+def test_manifest_covers_the_first_frame() -> None:
+    """Stale manifest entries (a kernel's argument types changed) would leave the first frame to
+    compile lazily again: ``python -m adtrack.compile_cache --write-manifest`` re-records them."""
+    names = ",".join(json.loads(compile_cache.MANIFEST.read_text()))
+    out = subprocess.run([sys.executable, "-c", _FIRST_FRAME_AFTER_PRECOMPILE, names], check=True,
+                         capture_output=True, text=True, timeout=600).stdout
+    assert out.strip() == "[]"

@@ -62,9 +62,9 @@ def run_eval(args: argparse.Namespace) -> int:
 
     check_trackers(args.trackers)
     overrides = _tracker_overrides(args.set, args.trackers)
-    from ..compile_cache import note_if_compiling
+    from ..compile_cache import prepare as prepare_kernels
 
-    note_if_compiling(list(args.trackers))
+    prepare_kernels(list(args.trackers))
     root = Path(args.root).expanduser()
     if not root.is_dir():
         raise DatasetError(f"dataset root {root} is not a folder")

@@ -94,9 +94,9 @@ def run_demo(args: argparse.Namespace) -> int:
     }
     clip_frames = {clip: _frames(seq) for clip, seq in clips.items()}
     day_frames, day_seq = clip_frames["synthetic_day"], clips["synthetic_day"]
-    from ..compile_cache import note_if_compiling
+    from ..compile_cache import prepare as prepare_kernels
 
-    note_if_compiling(list(args.trackers))
+    prepare_kernels(list(args.trackers))
     for name in args.trackers:
         _warm_up(name, day_frames, day_seq.ground_truth[0])
 

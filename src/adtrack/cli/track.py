@@ -13,7 +13,7 @@ import numpy as np
 from tqdm import tqdm
 
 from ..boxes import Box, as_box, clip_box_to_frame
-from ..compile_cache import note_if_compiling
+from ..compile_cache import prepare as prepare_kernels
 from ..errors import AdtrackError, BadFrameError
 from ..registry import available, create
 from ..video import (
@@ -85,7 +85,7 @@ def run_track(args: argparse.Namespace) -> int:
     except BaseException:
         source.close()
         raise
-    note_if_compiling([args.tracker])
+    prepare_kernels([args.tracker])
     csv_writer: BoxCsvWriter | None = None
     video_writer: AnnotatedVideoWriter | None = None
     progress = args.progress if args.progress is not None else sys.stderr.isatty()
