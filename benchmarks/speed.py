@@ -63,13 +63,14 @@ PLAIN = (("adtrack_day_plain", "adtrack", {"mode": "day", "fast": False}),
 CLOCKS: dict[str, Callable[[], float]] = {"cpu": time.thread_time, "wall": time.perf_counter}
 CLOCK: Callable[[], float] = time.thread_time
 
-# stage -> names in adtrack.trackers.adtrack's namespace (functions) or tracker attributes (objects)
+# stage -> functions in the namespaces of the tracker's module and of its steps' module (adtrack.py,
+# adtrack_fast.py), or tracker attributes (names starting with "_", dotted for attributes' attributes)
 STAGES = {
     "patch+enhance": ("extract_patch", "sse"),
     "features": ("_features",),
     "fft": ("rfft2", "irfft2", "half_to_full", "shift_sample"),
     "admm": ("train_dual",),
-    "detection": ("resp_newton", "_response"),
+    "detection": ("resp_newton", "_response_kernel"),
     "scale filter": ("_scale.detect", "_scale.update"),
 }
 
@@ -94,21 +95,25 @@ class StageClock:
 @contextlib.contextmanager
 def staged(tracker: adtrack.Tracker, clock: StageClock) -> Iterator[None]:
     """Wrap the module functions and tracker attributes of STAGES for the duration."""
-    module = sys.modules[type(tracker).__module__]
+    modules = [sys.modules[type(tracker).__module__]]
+    steps = getattr(tracker, "_steps", None)
+    if steps is not None and type(steps).__module__ != modules[0].__name__:
+        modules.append(sys.modules[type(steps).__module__])
     restore: list[tuple[object, str, object, bool]] = []
     for stage, names in STAGES.items():
         for name in names:
             owner_name, _, attr = name.rpartition(".")
-            if name.startswith("_"):
-                owner = getattr(tracker, owner_name, None) if owner_name else tracker
+            if name.startswith("_") and not any(hasattr(m, name) for m in modules):
+                owners = [getattr(tracker, owner_name, None) if owner_name else tracker]
             else:
-                owner = module
-            if owner is None or not hasattr(owner, attr):
-                continue
-            own = owner is module or attr in vars(owner)  # else a method, shadowed then removed
-            original = getattr(owner, attr)
-            restore.append((owner, attr, original, own))
-            setattr(owner, attr, clock.wrap(stage, original))
+                owners = list(modules)
+            for owner in owners:
+                if owner is None or not hasattr(owner, attr):
+                    continue
+                own = owner in modules or attr in vars(owner)  # else a method, shadowed then removed
+                original = getattr(owner, attr)
+                restore.append((owner, attr, original, own))
+                setattr(owner, attr, clock.wrap(stage, original))
     try:
         yield
     finally:

@@ -228,21 +228,31 @@ def denoise_frame(frame: np.ndarray, passes: int = 1) -> np.ndarray:
 
 @numba.njit(cache=True, nogil=True)
 def _binomial3(src, tmp, out):  # pragma: no cover - numba
+    # on (H, W * C) rows: neighbours along a row are C elements apart, so the inner loops run over
+    # contiguous elements with fixed offsets (vectorised); the borders replicate the edge pixel
     h, w, ch = src.shape
+    n = w * ch
+    s2 = src.reshape(h, n)
+    t2 = tmp.reshape(h, n)
+    o2 = out.reshape(h, n)
     for i in range(h):  # vertical [1 2 1] into tmp (0..1020)
-        up = i - 1 if i > 0 else 0
-        dn = i + 1 if i < h - 1 else h - 1
-        for j in range(w):
-            for k in range(ch):
-                tmp[i, j, k] = (np.uint16(src[up, j, k]) + 2 * np.uint16(src[i, j, k])
-                                + np.uint16(src[dn, j, k]))
+        up = s2[i - 1 if i > 0 else 0]
+        mid = s2[i]
+        dn = s2[i + 1 if i < h - 1 else h - 1]
+        row = t2[i]
+        for e in range(n):
+            row[e] = np.uint16(up[e]) + 2 * np.uint16(mid[e]) + np.uint16(dn[e])
     for i in range(h):  # horizontal [1 2 1], / 16 rounded half up
-        for j in range(w):
-            lf = j - 1 if j > 0 else 0
-            rt = j + 1 if j < w - 1 else w - 1
-            for k in range(ch):
-                s = np.int32(tmp[i, lf, k]) + 2 * np.int32(tmp[i, j, k]) + np.int32(tmp[i, rt, k]) + 8
-                out[i, j, k] = np.uint8(s >> 4)
+        row = t2[i]
+        dst = o2[i]
+        for e in range(min(ch, n)):  # the first pixel: its left neighbour is itself
+            right = row[e + ch] if w > 1 else row[e]
+            dst[e] = np.uint8((np.int32(row[e]) * 3 + np.int32(right) + 8) >> 4)
+        for e in range(ch, n - ch):
+            dst[e] = np.uint8((np.int32(row[e - ch]) + 2 * np.int32(row[e]) + np.int32(row[e + ch]) + 8) >> 4)
+        if w > 1:
+            for e in range(n - ch, n):  # the last pixel: its right neighbour is itself
+                dst[e] = np.uint8((np.int32(row[e - ch]) + np.int32(row[e]) * 3 + 8) >> 4)
 
 
 register("allday", AllDay, AllDayConfig,
