@@ -169,9 +169,10 @@ def _load_row(flat, rowbase, ps, bw, cn, left, sw, buf):  # pragma: no cover - n
     """
     x0 = min(max(-left, 0), sw)  # columns left of the frame
     x1 = max(min(bw - left, sw), x0)  # end of the in-frame columns
-    for x in range(x0):
+    if x0 > 0:
         for c in range(cn):
-            buf[x * cn + c] = flat[rowbase + c]
+            buf[c] = flat[rowbase + c]
+        _repeat_pixel(buf, 0, x0, cn)
     if ps == cn:
         p = rowbase + (left + x0) * cn
         n = (x1 - x0) * cn
@@ -188,10 +189,26 @@ def _load_row(flat, rowbase, ps, bw, cn, left, sw, buf):  # pragma: no cover - n
             p = rowbase + (left + x) * ps
             for c in range(cn):
                 buf[x * cn + c] = flat[p + c]
-    last = rowbase + (bw - 1) * ps
-    for x in range(x1, sw):
+    if x1 < sw:
+        last = rowbase + (bw - 1) * ps
         for c in range(cn):
-            buf[x * cn + c] = flat[last + c]
+            buf[x1 * cn + c] = flat[last + c]
+        _repeat_pixel(buf, x1, sw, cn)
+
+
+@numba.njit(cache=True, inline="always")
+def _repeat_pixel(buf, x_from, x_to, cn):  # pragma: no cover - numba
+    """Pixels ``x_from + 1 .. x_to - 1`` of ``buf`` (``cn`` elements each) = pixel ``x_from``: doubling
+    block copies (long contiguous runs the compiler vectorises) instead of a per-pixel loop."""
+    start = x_from * cn
+    end = x_to * cn
+    filled = cn
+    while start + filled < end:
+        n = min(filled, end - start - filled)
+        dst = start + filled
+        for i in range(n):  # an element loop, not a slice copy (that compiles numba's error formatting)
+            buf[dst + i] = buf[start + i]
+        filled += n
 
 
 # source rows per vector: one AVX-512 register of float32 (LLVM splits the vectors on other CPUs)
