@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import AdtrackError, DatasetError
-from ..registry import available, spec
+from ..registry import DEFAULT_TRACKER, available, spec
 from .common import check_trackers, parse_overrides, validate_overrides, warn
 
 
@@ -18,6 +18,8 @@ def run_list(args: argparse.Namespace) -> int:
     width = max((len(n) for n in names), default=0)
     for name in names:
         description = spec(name).description or ""
+        if name == DEFAULT_TRACKER:
+            description += " [the default of `adtrack track`]"
         print(f"{name:<{width}}  {description}".rstrip())
     return 0
 

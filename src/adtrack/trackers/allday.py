@@ -256,7 +256,7 @@ def _binomial3(src, tmp, out):  # pragma: no cover - numba
 
 
 register("allday", AllDay, AllDayConfig,
-         "AllDay (ours, beyond the paper): ADTrack + night denoising and a scale guard")
+         "AllDay (ours, beyond the paper): ADTrack + noise-gated night denoising and a scale guard")
 register("allday_no_denoise", AllDay, AllDayConfig, "AllDay ablation: no night denoising", denoise=False)
 register("allday_no_guard", AllDay, AllDayConfig, "AllDay ablation: no scale guard", scale_guard=False)
 register("allday_skip", AllDay, AllDayConfig, "AllDay ablation: with AutoTrack's update skipping",
