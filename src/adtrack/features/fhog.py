@@ -654,7 +654,13 @@ def fhog(
         raise BadFrameError(f"fhog cell_size must be a positive integer, got {cell_size!r}")
     if int(n_orients) != n_orients or n_orients < 1:
         raise BadFrameError(f"fhog n_orients must be a positive integer, got {n_orients!r}")
-    planar = as_planar_float32(patch)
+    arr = np.asarray(patch)
+    if arr.dtype == np.uint8 and arr.ndim == 3 and arr.shape[0] >= 2 and arr.shape[1] >= 2:
+        # a stack of one: the scale filter's batched kernel (one compiled signature fewer on a first
+        # run), the same bits as fhog_planar
+        return fhog_stack(np.ascontiguousarray(arr)[None], int(cell_size), int(n_orients), float(clip),
+                          approx_rsqrt=approx_rsqrt)[0]
+    planar = as_planar_float32(arr)
     return fhog_planar(planar, int(cell_size), int(n_orients), float(clip), approx_rsqrt=approx_rsqrt)
 
 
