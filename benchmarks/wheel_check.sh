@@ -22,7 +22,8 @@ contents="$WORK/contents.txt"
 "$PYTHON" -m zipfile -l "$wheel" > "$contents"
 missing=0
 for member in adtrack/data/CNnorm_32768x10_float32.npy adtrack/data/COLORNAMES.md \
-        adtrack/data/uav123_subsequences.json adtrack/vot.py adtrack/integrations/got10k.py; do
+        adtrack/data/uav123_subsequences.json adtrack/data/first_frame_kernels.json adtrack/vot.py \
+        adtrack/integrations/got10k.py; do
     if grep -q "^$member " "$contents"; then
         echo "  has $member"
     else
