@@ -286,3 +286,16 @@ def test_area_crops_far_past_the_frame_reuse_padding_rows_exactly(cn: int) -> No
         resize_cv24_many(base, np.array([top]), np.array([left]), np.array([[h, w]]), np.array([True]),
                          np.ones(1, bool), out)
         np.testing.assert_array_equal(out[0], got)
+
+
+def test_area_crop_much_wider_than_the_frame_is_exact_on_both_sides() -> None:
+    # Output pixels wholly in the replicated columns take their sums from value tables; pixels
+    # straddling the frame's edges and those inside are summed: all must be the 2.4.2 formulas.
+    rng = np.random.default_rng(90)
+    frame = _image(rng, 30, 40, 3)
+    crops = ((-5, -200, 40, 450, 13, 41), (2, -37, 20, 90, 7, 29), (-3, 25, 35, 160, 9, 17),
+             (0, -1, 30, 42, 10, 14))
+    for top, left, h, w, dh, dw in crops:
+        patch = np.ascontiguousarray(_clamped_crop(frame, top, left, h, w))
+        got = resize_cv24_crop(frame, top, left, (h, w), (dh, dw), True)
+        np.testing.assert_array_equal(got, _ref_area(patch, dh, dw), err_msg=str((top, left, h, w)))

@@ -417,16 +417,18 @@ def _lane_vsteps(typingctx, sums, acc, n_tiles, n_full, n_rows, emit, mul, carry
 
 
 @numba.njit(cache=True)
-def _lane_table(start, si, alpha, dw, cn):  # pragma: no cover - numba
-    """The area table per output element (pixel times channel), elements grouped by the length of
-    their run (so that no padding terms are added): group ``n`` lists ``count[n]`` elements
-    ``dest[first[n]:]`` whose terms, byte offsets ``16 * source element`` into the element-major rows
-    and float32 weights, are ``offs[base[n]:]``, ``wts[base[n]:]``, ``n`` per element."""
+def _lane_table(start, si, alpha, d_lo, d_hi, cn):  # pragma: no cover - numba
+    """The area table per output element (pixel times channel) of the pixels ``d_lo <= d < d_hi``,
+    elements grouped by the length of their run (so that no padding terms are added): group ``n``
+    lists ``count[n]`` elements ``dest[first[n]:]`` whose terms, byte offsets ``16 * source element``
+    into the element-major rows and float32 weights, are ``offs[base[n]:]``, ``wts[base[n]:]``, ``n``
+    per element."""
+    dw = start.size - 1
     k_max = 1
     for d in range(dw):
         k_max = max(k_max, start[d + 1] - start[d])
     count = np.zeros(k_max + 1, dtype=np.int64)
-    for d in range(dw):
+    for d in range(d_lo, d_hi):
         count[start[d + 1] - start[d]] += cn
     first = np.zeros(k_max + 1, dtype=np.int64)
     base = np.zeros(k_max + 1, dtype=np.int64)
@@ -437,7 +439,7 @@ def _lane_table(start, si, alpha, dw, cn):  # pragma: no cover - numba
     offs = np.empty(start[dw] * cn, dtype=np.int32)
     wts = np.empty(start[dw] * cn, dtype=np.float32)
     fill = np.zeros(k_max + 1, dtype=np.int64)
-    for d in range(dw):
+    for d in range(d_lo, d_hi):
         k0 = start[d]
         n = start[d + 1] - k0
         for c in range(cn):
@@ -448,6 +450,37 @@ def _lane_table(start, si, alpha, dw, cn):  # pragma: no cover - numba
                 offs[base[n] + i * n + k] = _LANES * (si[k0 + k] * cn + c)
                 wts[base[n] + i * n + k] = alpha[k0 + k]
     return offs, wts, dest, base, first, count
+
+
+@numba.njit(cache=True)
+def _value_tables(start, alpha, d_lo, d_hi):  # pragma: no cover - numba
+    """``t[d - d_lo, v]`` = the run of output pixel ``d`` over a constant value ``v`` (0..255):
+    ``((v w0 + v w1) + ...)`` in float32, the lane sums' operations and order."""
+    t = np.empty((d_hi - d_lo, 256), dtype=np.float32)
+    fv = np.arange(256).astype(np.float32)
+    for d in range(d_lo, d_hi):
+        k0, k1 = start[d], start[d + 1]
+        row = t[d - d_lo]
+        w = alpha[k0]
+        for v in range(256):  # the 256 chains side by side (vectorised), each in the lanes' order
+            row[v] = fv[v] * w
+        for k in range(k0 + 1, k1):
+            w = alpha[k]
+            for v in range(256):
+                row[v] = row[v] + fv[v] * w
+    return t
+
+
+@numba.njit(cache=True, inline="always")
+def _table_sums(table, i, d, col, cols, cn, sums):  # pragma: no cover - numba
+    # the lanes' sums of output pixel d from row i of its value table, indexed by each lane's byte of
+    # the padding column ``col`` (element-major ``cols``)
+    row = table[i]
+    for c in range(cn):
+        src = _LANES * (col * cn + c)
+        dst = _LANES * (d * cn + c)
+        for r in range(_LANES):
+            sums[dst + r] = row[cols[src + r]]
 
 
 @numba.njit(cache=True)
@@ -463,10 +496,36 @@ def _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, scale
     """
     width = dw * cn
     start, si, alpha = _area_table(sw, dw, scale_x, 1.0 / (scale_x * scale_y))
-    offs, wts, dest, base, first, count = _lane_table(start, si, alpha, dw, cn)
+    # Output pixels whose whole run lies in the replicated columns left (right) of the frame see one
+    # value per row and channel, the frame's first (last) pixel: their sums come from tables of the
+    # 256 possible values, built with the same float32 operations, so that the columns past the frame
+    # are neither transposed nor summed row by row (a lost target's crop can be 5x the frame).
+    x0 = min(max(-left, 0), sw)  # crop columns left of the frame
+    x1 = max(min(bw - left, sw), x0)  # end of the crop columns inside it
+    pad_lo = 0
+    while pad_lo < dw and si[start[pad_lo + 1] - 1] < x0:
+        pad_lo += 1
+    pad_hi = 0
+    while pad_hi < dw - pad_lo and si[start[dw - pad_hi - 1]] >= x1:
+        pad_hi += 1
+    if x0 == sw or x1 == 0:  # the crop lies beside the frame entirely: no table (plain sums)
+        pad_lo = pad_hi = 0
+    offs, wts, dest, base, first, count = _lane_table(start, si, alpha, pad_lo, dw - pad_hi, cn)
+    c_lo = si[start[pad_lo]] if pad_lo < dw - pad_hi else x0  # crop columns the lane sums read
+    c_hi = si[start[dw - pad_hi] - 1] + 1 if pad_lo < dw - pad_hi else x0
+    if pad_lo:
+        c_lo = min(c_lo, x0 - 1)  # a left padding column: its bytes are the tables' index
+    if pad_hi:
+        c_hi = max(c_hi, x1 + 1)
+    t_lo = _value_tables(start, alpha, 0, pad_lo)
+    t_hi = _value_tables(start, alpha, dw - pad_hi, dw)
+    col_off = c_lo * cn
+    n_cols = (c_hi - c_lo) * cn
+    n_groups = ((c_hi - c_lo) * cn + 63) // 64
     stride = (sw * cn + 63) // 64 * 64
-    rows = np.zeros(_LANES * stride, dtype=np.uint8)
-    cols = np.empty(_LANES * stride, dtype=np.uint8)
+    # (the 64-byte groups from an unaligned first column read and write up to 63 bytes further)
+    rows = np.zeros(_LANES * stride + 64, dtype=np.uint8)
+    cols = np.empty(_LANES * (stride + 64), dtype=np.uint8)
     n_tiles = (width + 15) // 16
     wpad = 16 * n_tiles
     sums = np.zeros(_LANES * wpad, dtype=np.float32)
@@ -478,7 +537,7 @@ def _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, scale
     carry = np.zeros(_LANES, dtype=np.float32)
     dst_row = np.zeros(_LANES, dtype=np.int64)
     starts = np.zeros(_LANES, dtype=np.int64)
-    copies = np.arange(_LANES) * stride
+    copies = np.arange(_LANES) * stride + col_off  # the rows' first column the lane sums read
     direct = ps == cn and left >= 0 and left + sw <= bw  # the crop's rows are stride-1 runs of the source
     scale_y_f = np.float32(sh) / np.float32(dh)
     zero = np.float32(0.0)
@@ -500,13 +559,18 @@ def _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, scale
             starts += left * cn
             _transpose_rows_u8(flat, starts, cols, stride // 64)
         else:
-            for t in range(n_rows):
-                _load_row(flat, starts[t], ps, bw, cn, left, sw, rows[t * stride:(t + 1) * stride])
-            _transpose_rows_u8(rows, copies, cols, stride // 64)
+            for t in range(n_rows):  # the columns the sums read only
+                o = t * stride + col_off
+                _load_row(flat, starts[t], ps, bw, cn, left + c_lo, c_hi - c_lo, rows[o:o + n_cols])
+            _transpose_rows_u8(rows, copies, cols[_LANES * col_off:], n_groups)
         if not reuse:
             for n in range(1, count.size):
                 if count[n]:
                     _lane_sums(cols, offs, wts, base[n], n, dest, first[n], count[n], sums)
+            for d in range(pad_lo):
+                _table_sums(t_lo, d, d, x0 - 1, cols, cn, sums)
+            for d in range(dw - pad_hi, dw):
+                _table_sums(t_hi, d - (dw - pad_hi), d, x1, cols, cn, sums)
             held = row0
         n_used = n_rows
         for t in range(n_rows):
