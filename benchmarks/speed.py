@@ -150,12 +150,16 @@ def run_interleaved(trackers: tuple, frames: list[np.ndarray], box: np.ndarray) 
 
     On a machine whose speed drifts (CPU steal on a shared VM), running the trackers one after the
     other lets a slow minute land on one of them; interleaving spreads it over all of them, so the
-    ratios between trackers are stable even when the FPS are not.
+    ratios between trackers are stable even when the FPS are not. The order is shuffled every frame
+    (a fixed seed): a tracker run right after CSRT finds the caches full of CSRT's data and loses
+    about 10% (measured), so no tracker may always follow the same one.
     """
     live = [(label, adtrack.create(tname, **ov)) for label, tname, ov in trackers]
     seconds = dict.fromkeys((label for label, _ in live), 0.0)
+    order = np.random.default_rng(0)
     for i, frame in enumerate(frames):
-        for label, tracker in live:
+        for j in order.permutation(len(live)):
+            label, tracker = live[j]
             t0 = CLOCK()
             if i == 0:
                 tracker.init(frame, box)
