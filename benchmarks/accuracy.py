@@ -52,7 +52,7 @@ class Run:
     mode: str | None
 
 
-def _parse_sets(items: Seq[str]) -> dict[str, dict[str, object]]:
+def parse_sets(items: Seq[str]) -> dict[str, dict[str, object]]:
     """``tracker:key=value`` overrides; values are Python literals when they parse, else strings."""
     out: dict[str, dict[str, object]] = {}
     for item in items:
@@ -155,7 +155,7 @@ def main(argv: Seq[str] | None = None) -> int:
 
     labels = dict(item.split("=", 1) for item in args.label)
     trackers = [ALIASES.get(t, t) for t in args.trackers.split(",") if t]
-    overrides = _parse_sets(args.set)
+    overrides = parse_sets(args.set)
     available = set(adtrack.available())
     for t in trackers:
         if labels.get(t, t) not in available:

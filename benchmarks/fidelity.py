@@ -32,7 +32,6 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import ast
 import os
 import sys
 import time
@@ -183,24 +182,6 @@ def evaluate(dataset: str, sequence: str, max_frames: int | None = None, with_cs
     return row
 
 
-def _parse_sets(items: list[str]) -> dict[str, dict[str, object]]:
-    """``tracker:key=value`` overrides (as ``accuracy.py --set``); values are Python literals when
-    they parse, else strings."""
-    out: dict[str, dict[str, object]] = {}
-    for item in items:
-        try:
-            name, assignment = item.split(":", 1)
-            key, raw = assignment.split("=", 1)
-        except ValueError:
-            raise SystemExit(f"--set expects tracker:key=value, got {item!r}") from None
-        try:
-            value: object = ast.literal_eval(raw)
-        except (ValueError, SyntaxError):
-            value = raw
-        out.setdefault(name, {})[key] = value
-    return out
-
-
 def _fmt(v: float | None, spec: str = ".1f") -> str:
     return "-" if v is None else format(v, spec)
 
@@ -227,15 +208,20 @@ def main(argv: list[str] | None = None) -> int:
     root = shared_dir()
     if root is None:
         raise SystemExit("shared data folder not found (set ADTRACK_SHARED)")
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from accuracy import parse_sets  # the sibling benchmark's --set syntax, one definition
+
+    sets = parse_sets(args.set)
     for tracker in trackers:
         chosen = [s for s in SEQUENCES if (args.sequences is None or s[1] in args.sequences)
                   and published_path(root, s[0], s[1], tracker).is_file()
                   and (root / "data" / "sequences" / s[0] / s[1]).is_dir()]
-        _table(tracker, chosen, args, root)
+        _table(tracker, chosen, args, root, sets)
     return 0
 
 
-def _table(tracker: str, chosen: list[tuple[str, str]], args: argparse.Namespace, root: Path) -> None:
+def _table(tracker: str, chosen: list[tuple[str, str]], args: argparse.Namespace, root: Path,
+           sets: dict[str, dict[str, object]]) -> None:
     """One tracker's fidelity table and its summary line."""
     print(f"\n{tracker} against the published MATLAB {PUBLISHED_NAMES[tracker]}")
     header = (f"{'sequence':<24}{'frames':>7}{'DP ours':>9}{'DP them':>9}{'AUC ours':>10}{'AUC them':>10}"
@@ -245,7 +231,7 @@ def _table(tracker: str, chosen: list[tuple[str, str]], args: argparse.Namespace
     rows = []
     for dataset, sequence in chosen:
         overrides = {} if args.resize is None else {"resize": args.resize}
-        overrides.update(_parse_sets(args.set).get(tracker, {}))
+        overrides.update(sets.get(tracker, {}))
         r = evaluate(dataset, sequence, args.frames, not args.no_csrt, root=root, tracker=tracker,
                      **overrides)
         rows.append(r)
