@@ -16,12 +16,12 @@ import shlex
 from pathlib import Path
 
 import cv2
-import numpy as np
 import pytest
 
 from adtrack.cli.main import build_parser, main
 from adtrack.paths import shared_dir
 from adtrack.synthetic import make_sequence
+from otb_clips import write_otb
 
 # options appended per command to keep the run short (the example's own options are kept)
 QUICK = {
@@ -89,16 +89,8 @@ def _dataset(name: str, tmp: Path) -> Path:
     root.mkdir(parents=True)
     if name == "published":
         return root
-    night = "dark" in name.lower()
-    for seed in (0, 1):
-        seq = make_sequence(night=night, seed=seed, n_frames=6, size=(120, 160))
-        folder = root / ("wakeboard7", "car14")[seed]  # names of the shared sequences (QUICK's choice)
-        (folder / "img").mkdir(parents=True)
-        for i in range(len(seq)):
-            image = cv2.cvtColor(seq.frame(i), cv2.COLOR_RGB2BGR)
-            cv2.imwrite(str(folder / "img" / f"{i + 1:04d}.jpg"), image)
-        np.savetxt(folder / "groundtruth_rect.txt", seq.ground_truth + [1.0, 1.0, 0.0, 0.0], fmt="%.4f",
-                   delimiter=",")
+    # names of the shared sequences (QUICK's choice)
+    write_otb(root, night="dark" in name.lower(), n=6, names=("wakeboard7", "car14"))
     return root
 
 

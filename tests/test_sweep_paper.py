@@ -6,29 +6,15 @@ import json
 from html.parser import HTMLParser
 from pathlib import Path
 
-import cv2
 import numpy as np
 import pytest
 
 from adtrack.cli.main import main
 from adtrack.errors import AdtrackError
 from adtrack.evaluation.sweep import GridAxis, sweep_points
-from adtrack.synthetic import make_sequence
+from otb_clips import write_otb
 
 N_FRAMES = 10
-
-
-def write_otb(root: Path, night: bool, seeds: tuple[int, ...] = (0, 1), n: int = N_FRAMES) -> Path:
-    for seed in seeds:
-        seq = make_sequence(night=night, seed=seed, n_frames=n, size=(120, 160))
-        folder = root / f"{'n' if night else 'd'}{seed}"
-        (folder / "img").mkdir(parents=True)
-        for i in range(len(seq)):
-            image = cv2.cvtColor(seq.frame(i), cv2.COLOR_RGB2BGR)
-            cv2.imwrite(str(folder / "img" / f"{i + 1:04d}.jpg"), image)
-        np.savetxt(folder / "groundtruth_rect.txt", seq.ground_truth + [1.0, 1.0, 0.0, 0.0], fmt="%.4f",
-                   delimiter=",")
-    return root
 
 
 @pytest.fixture(scope="module")
