@@ -367,6 +367,31 @@ def _lhd_kernel(w, lam, gamma_t, t, out):  # pragma: no cover - numba
             out[i, j] = np.float32(t / (w2 + gamma_t))
 
 
+@numba.njit(cache=True, inline="always")
+def _conj_dot(a, b, i, j):  # pragma: no cover - numba
+    """``sum_d conj(a[i, j, d]) b[i, j, d]`` of complex64 spectra, d in order, as (re, im) float32."""
+    re = np.float32(0.0)
+    im = np.float32(0.0)
+    for d in range(a.shape[2]):
+        ar = a[i, j, d].real
+        ai = a[i, j, d].imag
+        br = b[i, j, d].real
+        bi = b[i, j, d].imag
+        re += ar * br + ai * bi
+        im += ar * bi - ai * br
+    return re, im
+
+
+@numba.njit(cache=True)
+def channel_response(g_f, xtf, out):  # pragma: no cover - numba
+    """``out = sum_d conj(g_f) .* xtf`` (AT:170) on complex64 spectra (full or half), d summed in order."""
+    n_rows, n_cols = xtf.shape[0], xtf.shape[1]
+    for i in range(n_rows):
+        for j in range(n_cols):
+            re, im = _conj_dot(g_f, xtf, i, j)
+            out[i, j] = complex(re, im)
+
+
 @numba.njit(cache=True)
 def _init_sums(xf, g_pre, s_xx, s_gx):  # pragma: no cover - numba
     """``S_xx = sum_d conj(x) x`` (real) and ``sum_d conj(x) g_pre``, summed over d in order (the g-step
@@ -375,17 +400,12 @@ def _init_sums(xf, g_pre, s_xx, s_gx):  # pragma: no cover - numba
     for i in range(n_rows):
         for j in range(n_cols):
             sr = np.float32(0.0)
-            gr = np.float32(0.0)
-            gi = np.float32(0.0)
             for d in range(n_ch):
                 a = xf[i, j, d].real
                 b = xf[i, j, d].imag
-                c = g_pre[i, j, d].real
-                e = g_pre[i, j, d].imag
                 sr += a * a + b * b
-                gr += a * c + b * e  # conj(x) g
-                gi += a * e - b * c
             s_xx[i, j] = sr
+            gr, gi = _conj_dot(xf, g_pre, i, j)
             s_gx[i, j] = complex(gr, gi)
 
 

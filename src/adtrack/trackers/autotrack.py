@@ -37,6 +37,7 @@ from ..cf.autotrack_admm import (
     AutoTrackADMM,
     MuNorm,
     Spectrum,
+    channel_response,
     init_reg_window,
     response_variation,
     scale_rows,
@@ -251,7 +252,7 @@ class AutoTrack(Tracker):
         image = frame[:, :, :1] if self._gray else frame
         xtf = self._spectrum(image)  # at the previous pos and csf
         rf = np.empty(xtf.shape[:2], dtype=np.complex64)
-        _response_full(self.g_f, xtf, rf)
+        channel_response(self.g_f, xtf, rf)
         h, w = self.use_sz
         if self._half:
             response = np.ascontiguousarray(irfft2(rf, (h, w)), dtype=np.float32)
@@ -296,24 +297,6 @@ class AutoTrack(Tracker):
         ts = matlab_round(self.base_target_sz * self.csf)
         th, tw = float(ts[0]), float(ts[1])
         return (float(self.pos[1]) - tw / 2 - 1.0, float(self.pos[0]) - th / 2 - 1.0, tw, th)
-
-
-@numba.njit(cache=True)
-def _response_full(g_f, xtf, out):  # pragma: no cover - numba
-    """``out = sum_d conj(g_f) .* xtf`` (AT:170) on complex64 spectra (full or half), d summed in order."""
-    n_rows, n_cols, n_ch = xtf.shape
-    for i in range(n_rows):
-        for j in range(n_cols):
-            re = np.float32(0.0)
-            im = np.float32(0.0)
-            for d in range(n_ch):
-                a = g_f[i, j, d].real
-                b = g_f[i, j, d].imag
-                xr = xtf[i, j, d].real
-                xi = xtf[i, j, d].imag
-                re += a * xr + b * xi
-                im += a * xi - b * xr
-            out[i, j] = complex(re, im)
 
 
 @numba.njit(cache=True)
