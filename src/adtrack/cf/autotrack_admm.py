@@ -105,15 +105,21 @@ def spectral_norm(a: np.ndarray) -> float:
     return float(_spectral_norm_kernel(m))
 
 
+@numba.njit(cache=True, error_model="numpy", inline="always")
+def _max_abs(m):  # pragma: no cover - numba
+    big = 0.0
+    for i in range(m.shape[0]):
+        for j in range(m.shape[1]):
+            v = abs(m[i, j])
+            if v > big:
+                big = v
+    return big
+
+
 @numba.njit(cache=True, error_model="numpy")
 def _spectral_norm_kernel(a):  # pragma: no cover - numba
     n_rows, n_cols = a.shape
-    scale = 0.0
-    for i in range(n_rows):
-        for j in range(n_cols):
-            v = abs(a[i, j])
-            if v > scale:
-                scale = v
+    scale = _max_abs(a)
     if scale == 0.0 or not np.isfinite(scale):
         return scale
     b = np.empty((n_rows, n_cols), dtype=a.dtype)
@@ -130,12 +136,7 @@ def _spectral_norm_kernel(a):  # pragma: no cover - numba
     p_mat = g.copy()
     tmp = np.empty_like(g)
     for _ in range(10):  # p_mat ~ g^(2^10) / norm
-        big = 0.0
-        for i in range(n_cols):
-            for j in range(n_cols):
-                v = abs(p_mat[i, j])
-                if v > big:
-                    big = v
+        big = _max_abs(p_mat)
         if big == 0.0:
             break
         for i in range(n_cols):
