@@ -326,13 +326,17 @@ def cmatmul_batched(a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None)
     return out
 
 
+def _real_dtype(a: np.ndarray, name: str) -> np.dtype:
+    if a.dtype not in (np.float32, np.float64):
+        raise TypeError(f"{name} takes float32 or float64, got {a.dtype}")
+    return a.dtype
+
+
 def matmul(a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """``a @ b`` for real float32 or float64 matrices (M, K) x (K, N) in the fixed order."""
     if a.ndim != 2 or b.ndim != 2 or a.shape[1] != b.shape[0]:
         raise ValueError(f"matmul shapes {a.shape} and {b.shape} do not chain")
-    if a.dtype not in (np.float32, np.float64):
-        raise TypeError(f"matmul takes float32 or float64, got {a.dtype}")
-    out = _check(a, b, out, (a.shape[0], b.shape[1]), a.dtype)
+    out = _check(a, b, out, (a.shape[0], b.shape[1]), _real_dtype(a, "matmul"))
     empty = np.empty((0, 0), dtype=a.dtype)
     ac = np.ascontiguousarray(a)
     bc = np.ascontiguousarray(b)
@@ -347,9 +351,7 @@ def matmul_batched(a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None) 
     """``np.matmul(a, b)`` for a real (M, K) matrix and a stack (S, K, N) of the same dtype, fixed order."""
     if a.ndim != 2 or b.ndim != 3 or a.shape[1] != b.shape[1]:
         raise ValueError(f"matmul_batched shapes {a.shape} and {b.shape} do not chain")
-    if a.dtype not in (np.float32, np.float64):
-        raise TypeError(f"matmul_batched takes float32 or float64, got {a.dtype}")
-    out = _check(a, b, out, (b.shape[0], a.shape[0], b.shape[2]), a.dtype)
+    out = _check(a, b, out, (b.shape[0], a.shape[0], b.shape[2]), _real_dtype(a, "matmul_batched"))
     ac, bc = np.ascontiguousarray(a), np.ascontiguousarray(b)
     if a.dtype == np.float32:
         _real_stack(ac, bc, out)

@@ -114,7 +114,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help=f"tracker name (default: {DEFAULT_TRACKER}, ours; `--tracker adtrack` is the paper's "
                    "faithful ADTrack; see `adtrack list`)")
     p.add_argument(
-        "--mode", choices=MODES, help="ADTrack's day/night mode (default: auto, decided on frame 1)"
+        "--mode", choices=MODES,
+        help="day/night mode of ADTrack and AllDay (default: auto, decided on frame 1)"
     )
     p.add_argument(
         "--set",
