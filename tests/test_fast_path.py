@@ -17,6 +17,7 @@ import pytest
 import adtrack
 from adtrack.cf.admm import ADMMSettings, SupportTransform, h_step, train_bacf
 from adtrack.cf.fourier import rfft2
+from adtrack.cf.matmul import cmatmul, cmatmul_batched
 from adtrack.cf.sampling import mex_resize, resize_area_uint8
 from adtrack.cf.scale_filter import ScaleFilter, ScaleFilterConfig
 from adtrack.datasets.loaders import load_otb_sequence
@@ -156,13 +157,20 @@ def test_dual_training_workspace_reuse_and_zero_iterations(schedule: str) -> Non
                                                            ((15, 13), (4, 7), 1)])
 def test_support_transform_one_call_equals_its_four_products(size: tuple[int, int], support: tuple[int, int],
                                                               channels: int) -> None:
-    # The H step's compiled chain (used when an output buffer is given) against the four fixed-order
-    # products and numpy's real part and scaling between them: the same bits, signed zeros included.
+    # The H step's compiled chain against the four fixed-order products, one call each, and numpy's
+    # real part and scaling between them: the same bits, signed zeros included.
     rng = np.random.default_rng(8)
     q = rfft2(rng.standard_normal(size + (channels,))).astype(np.complex64)
     tr = SupportTransform(size, support)
     factor = 1.0 / 3.7
     got = tr(q, factor, out=np.empty_like(q))
-    expected = tr(q, factor)  # no buffer: the product-by-product path
+    (H, Wh, C), sr = q.shape, tr.inv_y.shape[0]
+    a = cmatmul(tr.inv_y, q.reshape(H, Wh * C)).reshape(sr, Wh, C)
+    h = cmatmul_batched(tr.inv_x, a)
+    h.imag = 0.0
+    h *= factor
+    b = cmatmul_batched(tr.fwd_x, h)
+    expected = cmatmul(tr.fwd_y, b.reshape(sr, Wh * C)).reshape(H, Wh, C)
     assert got.tobytes() == expected.tobytes()
+    assert tr(q, factor).tobytes() == expected.tobytes()  # without a buffer: a new array
     assert np.abs(got).max() > 0

@@ -19,7 +19,7 @@ import numpy as np
 
 from .fourier import fft, fft2, ifft, ifft2, irfft, irfft2, rfft, rfft2
 from .lanes import conj_dot2, sq_norm
-from .matmul import SupportChain, cmatmul, cmatmul_batched
+from .matmul import SupportChain
 
 
 def g_step(
@@ -258,8 +258,8 @@ class SupportTransform:
         self.fwd_x = np.ascontiguousarray(np.exp(-2j * np.pi * np.outer(kx, cols) / W), dtype=cdt)  # (Wh, sc)
         self.fwd_y = np.ascontiguousarray(np.exp(-2j * np.pi * np.outer(ky, rows) / H), dtype=cdt)  # (H, sr)
         self.dtype = cdt
-        self._chain = (SupportChain(self.inv_y, self.inv_x, self.fwd_x, self.fwd_y)
-                       if cdt == np.complex64 else None)
+        if cdt == np.complex64:
+            self._chain = SupportChain(self.inv_y, self.inv_x, self.fwd_x, self.fwd_y)
 
     def __call__(self, q: np.ndarray, factor: float, out: np.ndarray | None = None) -> np.ndarray:
         H, Wh, C = q.shape
@@ -275,19 +275,11 @@ class SupportTransform:
                 return res
             out[...] = res
             return out
-        # complex64: fixed-order products (cf.matmul), the same bits on every CPU
-        if self._chain is not None and out is not None and q.flags.c_contiguous and out.flags.c_contiguous \
-                and q.dtype == np.complex64 and out.dtype == np.complex64:
-            return self._chain(q, factor, out)  # the four products below in one compiled call
-        a = cmatmul(self.inv_y, q.reshape(H, Wh * C)).reshape(sr, Wh, C)
-        h = cmatmul_batched(self.inv_x, a)  # (sr, sc, C); its real part is the spatial filter on the support
-        h.imag = 0.0
-        h *= factor
-        b = cmatmul_batched(self.fwd_x, h)  # (sr, Wh, C)
+        # complex64: the four fixed-order products (cf.matmul) in one compiled call, the same bits on
+        # every CPU
         if out is None:
             out = np.empty((H, Wh, C), dtype=self.dtype)
-        cmatmul(self.fwd_y, b.reshape(sr, Wh * C), out=out.reshape(H, Wh * C))
-        return out
+        return self._chain(np.ascontiguousarray(q), factor, out)
 
 
 _TRANSFORMS: dict[tuple, SupportTransform] = {}
