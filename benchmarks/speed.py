@@ -14,7 +14,7 @@ other threads of the process spent, which must stay near zero for that clock to 
         [--clock cpu|wall] [--interleave]
     .venv/bin/python benchmarks/speed.py --memory   # peak memory of a 1920x1080 night run
     .venv/bin/python benchmarks/speed.py --first-call  # numba compilation cost, cold and warm cache
-    .venv/bin/python benchmarks/speed.py --cold-start [--precompile] [--repeat 2]  # to the first box
+    .venv/bin/python benchmarks/speed.py --cold-start [--how cli|library|lazy] [--repeat 2]  # to the 1st box
 """
 
 from __future__ import annotations
@@ -66,7 +66,7 @@ CLOCK: Callable[[], float] = time.thread_time
 # stage -> functions in the namespaces of the tracker's module and of its steps' module (adtrack.py,
 # adtrack_fast.py), or tracker attributes (names starting with "_", dotted for attributes' attributes)
 STAGES = {
-    "patch+enhance": ("extract_patch", "sse"),
+    "patch+enhance": ("extract_patch", "_enhance_patch"),
     "features": ("_features",),
     "fft": ("rfft2", "irfft2", "half_to_full", "shift_sample"),
     "admm": ("train_dual",),
@@ -316,7 +316,7 @@ spawned = float(os.environ["ADTRACK_T_SPAWN"])
 import adtrack
 from adtrack.synthetic import make_sequence
 seq = make_sequence(night=sys.argv[1] == "night", n_frames=2)
-if sys.argv[2] == "precompile":
+if sys.argv[2] == "cli":
     from adtrack.compile_cache import prepare
     prepare(["adtrack"])  # as the CLI: on a cold cache, the notice and compiling on all cores
 tracker = adtrack.create("adtrack")
@@ -329,17 +329,19 @@ print(time.time() - spawned, usage.ru_utime + usage.ru_stime, children.ru_utime 
 """
 
 
-def cold_start(repeat: int, precompile: bool) -> None:
-    """Seconds from process start to the first box of the default tracker, in fresh processes with an
-    empty temporary NUMBA_CACHE_DIR (a new machine), then again with the cache they left (warm)."""
-    how = "precompile" if precompile else "lazy"
+def cold_start(repeat: int, how: str) -> None:
+    """Seconds from process start to the first box of adtrack, in fresh processes with an empty
+    temporary NUMBA_CACHE_DIR (a new machine), then again with the cache they left (warm). ``how``:
+    ``cli`` compiles first as the CLI does, ``library`` is ``create``, ``init`` and ``update`` alone
+    (``init`` compiles on all cores), ``lazy`` the same with ADTRACK_PRECOMPILE=0 (one kernel at a time)."""
     print(f"cold start to the first box of adtrack ({how}), wall and CPU seconds (CPU of this "
           "process + of its children)")
     for mode in ("day", "night"):
         for r in range(repeat):
             with tempfile.TemporaryDirectory(prefix="nc-cold-") as cache:
                 for label in ("cold cache", "warm cache"):
-                    env = dict(os.environ, NUMBA_CACHE_DIR=cache, ADTRACK_T_SPAWN=repr(time.time()))
+                    env = dict(os.environ, NUMBA_CACHE_DIR=cache, ADTRACK_T_SPAWN=repr(time.time()),
+                               ADTRACK_PRECOMPILE="0" if how == "lazy" else "1")
                     out = subprocess.run([sys.executable, "-c", _COLD_START_CHILD, mode, how], env=env,
                                          capture_output=True, text=True, check=True).stdout.split()
                     wall, cpu, child_cpu = (float(v) for v in out[:3])
@@ -372,9 +374,9 @@ def main() -> None:
     parser.add_argument("--first-call", action="store_true")
     parser.add_argument("--cold-start", action="store_true",
                         help="seconds to the first box in fresh processes, empty numba cache (day, night)")
-    parser.add_argument("--precompile", action="store_true",
-                        help="with --cold-start: compile the kernels first, on all cores, as the CLI "
-                             "does (adtrack.compile_cache.prepare)")
+    parser.add_argument("--how", choices=("cli", "library", "lazy"), default="library",
+                        help="with --cold-start: compile first as the CLI does, or through init on all "
+                             "cores (the library's default), or lazily one kernel at a time")
     args = parser.parse_args()
     global CLOCK
     CLOCK = CLOCKS[args.clock]
@@ -387,7 +389,7 @@ def main() -> None:
         elif args.first_call:
             first_call()
         elif args.cold_start:
-            cold_start(args.repeat, args.precompile)
+            cold_start(args.repeat, args.how)
         else:
             speed_table(args.max_frames, args.repeat, [s for s in args.sequences.split(",") if s] or None,
                         args.plain, args.interleave, [t for t in args.trackers.split(",") if t] or None,

@@ -42,6 +42,7 @@ def test_registered_with_ablation_presets() -> None:
     ("denoise_passes", 0), ("denoise_passes", 2.5), ("guard_confidence", 1.0), ("guard_confidence", -0.1),
     ("guard_flatness", 1.0), ("guard_rate", 0.0), ("skip_phi", 0.0), ("denoise_min_noise", -0.1),
     ("night_features", ()), ("night_features", ("gray", "sift")), ("night_features", ("gray", "gray")),
+    ("enhancer", "msr"), ("altm_radius", 0), ("altm_radius", 2.5), ("altm_eps", 0.0),
     ("cell_size", 0),  # ADTrack's own checks still run
 ])
 def test_config_validation(field: str, value: object) -> None:
@@ -83,6 +84,18 @@ def test_denoise_changes_only_night_tracking() -> None:
     a, t = _run("allday", day, scale_guard=False)
     b, _ = _run("allday", day, scale_guard=False, denoise=False)
     assert t.mode == "day" and np.array_equal(a, b)
+
+
+def test_two_stage_enhancer_changes_only_night_tracking() -> None:
+    # the models (the features of the enhanced patches), not only the boxes, which may agree
+    night = make_sequence(night=True, seed=1, n_frames=12)
+    _, t = _run("allday", night, denoise=False)
+    _, u = _run("allday_altm", night, denoise=False)
+    assert t.mode == "night" and not np.array_equal(t._model_xf, u._model_xf)
+    day = make_sequence(night=False, seed=1, n_frames=12)
+    a, t = _run("allday", day)
+    b, u = _run("allday_altm", day)
+    assert t.mode == "day" and np.array_equal(a, b) and np.array_equal(t._model_xf, u._model_xf)
 
 
 def _flat_scale_tracker(guard: bool) -> tuple[AllDay, np.ndarray]:

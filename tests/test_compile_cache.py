@@ -87,3 +87,25 @@ def test_manifest_covers_the_first_frame() -> None:
     out = subprocess.run([sys.executable, "-c", _FIRST_FRAME_AFTER_PRECOMPILE, names], check=True,
                          capture_output=True, text=True, timeout=600).stdout
     assert out.strip() == "[]"
+
+
+def test_init_compiles_on_every_core_once_per_tracker_on_a_cold_cache(
+    monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+) -> None:
+    import adtrack
+    from adtrack import synthetic
+
+    calls: list[list[str]] = []
+    monkeypatch.setattr(compile_cache, "_ensured", set())
+    monkeypatch.setattr(compile_cache, "kernels_cached", lambda: False)
+    monkeypatch.setattr(compile_cache, "precompile", lambda names: calls.append(list(names)))
+    monkeypatch.delenv("ADTRACK_PRECOMPILE", raising=False)
+    seq = synthetic.make_sequence(n_frames=1)
+    with caplog.at_level("WARNING", logger="adtrack"):
+        for name in ("bacf", "bacf", "opencv_kcf"):
+            adtrack.create(name).init(seq.frame(0), seq.init_box)
+    assert calls == [["bacf"]]  # once, and OpenCV's trackers compile nothing
+    assert [r.getMessage() for r in caplog.records] == [NOTICE]
+    monkeypatch.setenv("ADTRACK_PRECOMPILE", "0")
+    adtrack.create("adtrack").init(seq.frame(0), seq.init_box)
+    assert calls == [["bacf"]]  # switched off: the kernels compile lazily

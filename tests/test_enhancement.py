@@ -74,3 +74,33 @@ def test_black_pixels_get_zero_delta() -> None:
 def test_rejects_non_uint8() -> None:
     with pytest.raises(BadFrameError):
         sse(np.zeros((4, 4, 3), np.float32))
+
+
+def test_box_mean_is_the_clipped_window_mean() -> None:
+    from adtrack.enhancement import _box_mean
+
+    img = np.random.default_rng(3).random((9, 7))
+    got = _box_mean(img, 2)
+    for i, j in ((0, 0), (4, 3), (8, 6), (2, 5)):
+        win = img[max(i - 2, 0):i + 3, max(j - 2, 0):j + 3]
+        assert got[i, j] == pytest.approx(win.mean(), rel=1e-12)
+
+
+def test_two_stage_enhancer_lifts_local_contrast_in_the_dark_part() -> None:
+    from adtrack.enhancement import altm
+
+    rng = np.random.default_rng(0)
+    patch = np.empty((64, 64, 3), np.uint8)
+    patch[:, :32] = (4 + 3 * (rng.random((64, 32)) > 0.5))[:, :, None]  # faint texture in the dark
+    patch[:, 32:] = 180
+    out1, delta1 = sse(patch)
+    out2, delta2 = altm(patch, radius=6)
+    assert np.array_equal(delta1, delta2)  # the mask keeps the global stage's illumination change
+    assert out2.dtype == np.uint8 and out2.shape == patch.shape
+
+    def contrast(img: np.ndarray) -> float:
+        dark = img[:, 4:28].astype(float)
+        return dark.std() / dark.mean()
+
+    assert contrast(out2) > 1.2 * contrast(out1)
+    assert out2[:, :32].mean() > patch[:, :32].mean()  # and the dark part is still brightened

@@ -11,11 +11,14 @@ read-only; either way later processes reuse it.
 
 from __future__ import annotations
 
+import contextlib
+import logging
 import os
 import sys
+import threading
 from pathlib import Path
 
-__all__ = ["kernels_cached", "note_if_compiling", "precompile", "prepare"]
+__all__ = ["ensure_compiled", "kernels_cached", "note_if_compiling", "precompile", "prepare"]
 
 # a kernel every numba tracker calls on its first frame (fHOG's gradient), as numba names its index file
 _PROBE = "fhog._grad_mag-*.nbi"
@@ -45,12 +48,14 @@ def kernels_cached() -> bool:
     return any(root.is_dir() and next(root.rglob(_PROBE), None) is not None for root in _cache_roots())
 
 
+NOTICE = "adtrack: compiling the trackers' kernels for this machine (once; about half a minute)..."
+
+
 def note_if_compiling(tracker_names: list[str]) -> None:
     """One line on stderr when a numba tracker is about to compile its kernels for the first time."""
     if all(name.startswith("opencv") for name in tracker_names) or kernels_cached():
         return
-    print("adtrack: compiling the trackers' kernels for this machine (once; about half a minute)...",
-          file=sys.stderr, flush=True)
+    print(NOTICE, file=sys.stderr, flush=True)
 
 
 # -- compiling ahead, on every core --------------------------------------------------------------
@@ -154,6 +159,30 @@ def prepare(tracker_names: list[str]) -> None:
     precompile([name for name in tracker_names if not name.startswith("opencv")])
 
 
+_ensured: set[str] = set()
+_ensure_lock = threading.Lock()
+
+
+def ensure_compiled(tracker_name: str) -> None:
+    """The library's :func:`prepare`, run by a tracker's first ``init``: on a cold cache, log the notice
+    (a warning of the ``adtrack`` logger, so one line on stderr unless logging says otherwise) and
+    compile the tracker's first-frame kernels on all cores. Once per tracker name and process;
+    ``ADTRACK_PRECOMPILE=0`` leaves the kernels to compile lazily, one at a time in this process."""
+    if tracker_name in _ensured:
+        return
+    with _ensure_lock:
+        if tracker_name in _ensured:
+            return
+        _ensured.add(tracker_name)
+        if os.environ.get("ADTRACK_PRECOMPILE", "1") == "0" or tracker_name not in _manifest():
+            return
+        if kernels_cached():
+            return
+        logging.getLogger("adtrack").warning(NOTICE)
+        with contextlib.suppress(OSError):  # no usable sys.executable (embedded Python): compile lazily
+            precompile([tracker_name])
+
+
 def _first_frame_kernels(tracker: str) -> list[dict]:
     """The kernels a cold first frame of ``tracker`` compiles (day and night clips), in call order,
     with their compile seconds (including their callees). Run in a process with an empty cache."""
@@ -206,6 +235,7 @@ def _main(argv: list[str]) -> int:
         i, n = (int(v) for v in args.part.split("/"))
         _compile(_parts(names, n)[i])
     elif args.record:
+        os.environ["ADTRACK_PRECOMPILE"] = "0"  # record what the first frame compiles by itself
         print(json.dumps(_first_frame_kernels(args.record)))
     elif args.write_manifest:
         manifest = {}

@@ -44,16 +44,8 @@ def _apply_gain(img, lum, lg, out):  # pragma: no cover - compiled
                 out[i, j, c] = 255 if x >= 255.0 else np.uint8(x)
 
 
-def sse(
-    patch: np.ndarray, enhance: bool = True, log_delta: float = DEFAULT_DELTA
-) -> tuple[np.ndarray, np.ndarray]:
-    """Enhance a uint8 RGB patch; return (patch_out uint8 HxWx3, delta float32 HxW).
-
-    ``patch_out`` is the enhanced patch converted as MATLAB ``im2uint8`` does (x255, round, saturate)
-    when ``enhance`` is true, else the input itself (ADTrack's day mode). ``delta`` = Lg - Lw is the
-    illumination change, 0 where the input luminance is 0, computed in both modes. Never NaN/inf.
-    """
-    arr = _check_patch(patch)
+def _global_adaptation(arr: np.ndarray, log_delta: float) -> tuple[np.ndarray, np.ndarray]:
+    """Lw and Lg (float32 HxW) of a checked uint8 patch."""
     # elementwise products and sums (BLAS would pick a CPU-dependent kernel), logs in float64 rounded
     # once to float32 (numpy's float32 log and log1p take other code paths on AVX-512, AVX2 and ARM)
     lum = arr[:, :, 0] * _LUMA[0]
@@ -67,11 +59,70 @@ def sse(
         lg = (np.log1p(lum64 * (1.0 / lw_aver)) * (1.0 / denom)).astype(np.float32)
     else:  # all-black patch: nothing to adapt
         lg = np.zeros_like(lum)
+    return lum, lg
+
+
+def sse(
+    patch: np.ndarray, enhance: bool = True, log_delta: float = DEFAULT_DELTA
+) -> tuple[np.ndarray, np.ndarray]:
+    """Enhance a uint8 RGB patch; return (patch_out uint8 HxWx3, delta float32 HxW).
+
+    ``patch_out`` is the enhanced patch converted as MATLAB ``im2uint8`` does (x255, round, saturate)
+    when ``enhance`` is true, else the input itself (ADTrack's day mode). ``delta`` = Lg - Lw is the
+    illumination change, 0 where the input luminance is 0, computed in both modes. Never NaN/inf.
+    """
+    arr = _check_patch(patch)
+    lum, lg = _global_adaptation(arr, log_delta)
     delta = lg - lum  # Lg(0) = 0, so delta is 0 where the luminance is 0
     if not enhance:
         return arr, delta
     out = np.empty_like(arr)
     _apply_gain(arr, lum, lg, out)
+    return out, delta
+
+
+def _box_mean(img: np.ndarray, radius: int) -> np.ndarray:
+    """Mean over the (2r+1)^2 window clipped to the image (He et al.'s normalised box filter), float64
+    from sequential cumulative sums (a fixed order of additions, so the same bits on every CPU)."""
+    h, w = img.shape
+    c = np.zeros((h + 1, w + 1))
+    np.cumsum(np.cumsum(img, axis=0, dtype=np.float64), axis=1, out=c[1:, 1:])
+    r0 = np.clip(np.arange(h) - radius, 0, h)
+    r1 = np.clip(np.arange(h) + radius + 1, 0, h)
+    c0 = np.clip(np.arange(w) - radius, 0, w)
+    c1 = np.clip(np.arange(w) + radius + 1, 0, w)
+    sums = c[r1][:, c1] - c[r0][:, c1] - c[r1][:, c0] + c[r0][:, c0]
+    return sums / np.outer(r1 - r0, c1 - c0)
+
+
+def altm(patch: np.ndarray, radius: int = 10, eps: float = 0.01, contrast: float = 36.0,
+         offset: float = 10.0, log_delta: float = DEFAULT_DELTA) -> tuple[np.ndarray, np.ndarray]:
+    """Both stages of Ahn et al. 2013: :func:`sse`'s global adaptation Lg, then the local one,
+    ``Lout = alpha log(Lg / Hg + beta)`` with Hg the self-guided filter of Lg (``radius``, ``eps``),
+    ``alpha = 1 + contrast Lg / max Lg``, ``beta = offset x`` the log-average of Lg, Lout stretched to
+    [0, 1]; each colour channel is multiplied by Lout / Lw. Returns ``(patch_out, delta)`` with
+    :func:`sse`'s delta (the global stage's illumination change, so the target-aware mask is ADTrack's).
+    """
+    arr = _check_patch(patch)
+    lum, lg32 = _global_adaptation(arr, log_delta)
+    delta = lg32 - lum
+    lg = lg32.astype(np.float64)
+    lg_max = float(lg.max())
+    if lg_max <= 0.0:
+        return arr, delta
+    mean_i = _box_mean(lg, radius)
+    var_i = _box_mean(lg * lg, radius) - mean_i * mean_i
+    a = var_i / (var_i + eps)
+    b = mean_i - a * mean_i
+    hg = _box_mean(a, radius) * lg + _box_mean(b, radius)
+    beta = offset * math.exp(float(np.log(lg + log_delta).mean()))
+    alpha = 1.0 + contrast * lg / lg_max
+    ratio = np.divide(lg, hg, out=np.zeros_like(lg), where=hg > 0)
+    lout = alpha * np.log(ratio + beta)
+    lo, hi = float(lout.min()), float(lout.max())
+    lout = ((lout - lo) / (hi - lo) if hi > lo else np.zeros_like(lout)).astype(np.float32)
+    out = np.empty_like(arr)
+    _apply_gain(arr, lum, lout, out)
     return out, delta
 
 

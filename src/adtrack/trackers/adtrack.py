@@ -33,7 +33,7 @@ from ..cf.newton import resp_newton
 from ..cf.sampling import RESIZE_BACKENDS, ResizeBackend
 from ..cf.scale_filter import ScaleFilter, ScaleFilterConfig
 from ..cf.windows import trimmed_hann2d
-from ..enhancement import enhance_uint8
+from ..enhancement import enhance_uint8, sse
 from ..errors import ConfigError
 from ..illumination import decide_mode
 from ..registry import register
@@ -217,6 +217,10 @@ class ADTrack(Tracker):
         self._model_xf, self._model_xf_m = xf, xf_m
         self._train()
         self._scale.update(frame, tuple(self._pos), self._csf)
+
+    def _enhance_patch(self, patch: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The search patch (enhanced in night mode) and its illumination change (a hook for subclasses)."""
+        return sse(patch, enhance=self._enhance)
 
     def _decide_mode(self, frame: np.ndarray) -> str:
         """Illumination adaptation: "day" or "night" for the sequence (a hook for subclasses)."""

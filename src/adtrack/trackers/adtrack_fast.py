@@ -20,7 +20,6 @@ from ..cf.dual_admm import train_dual
 from ..cf.fourier import rfft2
 from ..cf.matmul import cmatmul, matmul_batched
 from ..cf.sampling import extract_patch
-from ..enhancement import sse
 from ..mask import target_aware_cells
 from ..rounding import matlab_round
 from .adtrack_plain import PlainSteps
@@ -53,7 +52,7 @@ class FastSteps:
         crop_sz = matlab_round(t._sz * t._csf)
         patch = extract_patch(frame, tuple(center), crop_sz, t._sz.astype(int), fast=True, backend=c.resize)
         if t._use_target or t._enhance:
-            patch, delta = sse(patch, enhance=t._enhance)
+            patch, delta = t._enhance_patch(patch)
         x = t._features(patch)  # float32, ours to overwrite
         xw = np.multiply(x, t._window, out=x)
         xf = rfft2(xw).astype(np.complex64, copy=False)

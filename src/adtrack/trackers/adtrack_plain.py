@@ -16,7 +16,6 @@ import numpy as np
 from ..cf.dual_admm import train_dual
 from ..cf.fourier import rfft2, shift_sample
 from ..cf.sampling import extract_patch
-from ..enhancement import sse
 from ..mask import mask_to_cells, target_aware_mask
 from ..rounding import matlab_round
 
@@ -39,7 +38,7 @@ class PlainSteps:
         crop_sz = matlab_round(t._sz * t._csf)
         patch = extract_patch(frame, tuple(center), crop_sz, t._sz.astype(int), backend=c.resize)
         if t._use_target or t._enhance:
-            patch, delta = sse(patch, enhance=t._enhance)
+            patch, delta = t._enhance_patch(patch)
         x = t._features(patch)
         xw = x * t._window
         xf = rfft2(xw).astype(np.complex64, copy=False)

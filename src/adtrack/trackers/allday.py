@@ -18,6 +18,10 @@ registry presets ``allday_no_*``):
 - ``update_skip``: AutoTrack's update skipping (its response variation ``Pi`` and ``eta >= phi`` rule,
   :func:`adtrack.cf.autotrack_admm.response_variation` / ``update_ref_mu``, reused): no model update in
   a frame whose response changed abruptly (occlusion, loss), neither translation nor scale;
+- ``enhancer``: ``"altm"`` enhances the night search patch by both stages of Ahn et al. 2013 (the
+  global adaptation, then the local one: a guided filter and a contrast factor,
+  :func:`adtrack.enhancement.altm`) instead of the first stage alone; the mask and the scale crops
+  keep the first stage;
 - ``night_features``: the feature set in night mode (Color Names degrade in the dark and under a
   colour cast).
 
@@ -34,6 +38,7 @@ import numpy as np
 
 from ..boxes import Box
 from ..cf.autotrack_admm import response_variation, update_ref_mu
+from ..enhancement import altm
 from ..errors import ConfigError
 from ..noise import noise_to_signal
 from ..registry import register
@@ -57,6 +62,9 @@ class AllDayConfig(ADTrackConfig):
     skip_phi: float = 0.3  # AutoTrack's phi on eta = ||Pi||_2 / skip_eta_scale, dimensionless (departs)
     skip_eta_scale: float = 1e4  # AutoTrack's eta normaliser, dimensionless (departs)
     night_features: tuple[str, ...] | None = None  # night-mode features; None = ``features`` (departs)
+    enhancer: str = "sse"  # night search patch: "sse" (ADTrack's first stage) or "altm" (both stages)
+    altm_radius: int = 10  # the local stage's guided-filter radius, patch pixels (Ahn et al.'s r)
+    altm_eps: float = 0.01  # the guided filter's regulariser (Ahn et al.'s epsilon)
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -75,6 +83,12 @@ class AllDayConfig(ADTrackConfig):
         if not (self.skip_phi > 0 and self.skip_eta_scale > 0):
             raise ConfigError(f"allday skip_phi and skip_eta_scale must be > 0, got {self.skip_phi}, "
                               f"{self.skip_eta_scale}")
+        if self.enhancer not in ("sse", "altm"):
+            raise ConfigError(f"allday enhancer must be 'sse' or 'altm', got {self.enhancer!r}")
+        if isinstance(self.altm_radius, bool) or int(self.altm_radius) != self.altm_radius \
+                or self.altm_radius < 1 or not self.altm_eps > 0:
+            raise ConfigError(f"allday altm_radius must be an integer >= 1 and altm_eps > 0, got "
+                              f"{self.altm_radius!r}, {self.altm_eps!r}")
         if self.night_features is not None:
             from ..features.stack import FEATURE_CHANNELS
 
@@ -128,6 +142,12 @@ class AllDay(ADTrack):
         super()._init(image, box)
 
     # -- per frame -------------------------------------------------------------------------------
+    def _enhance_patch(self, patch: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        c = self.config
+        if self._enhance and c.enhancer == "altm":
+            return altm(patch, radius=int(c.altm_radius), eps=c.altm_eps)
+        return super()._enhance_patch(patch)
+
     def _region(self, frame: np.ndarray, center: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The (denoised) part of ``frame`` this frame reads, and its 1-based offset (rows, cols).
 
@@ -266,5 +286,7 @@ register("allday_night_nocn", AllDay, AllDayConfig, "AllDay ablation: no Color N
 register("allday_denoise2", AllDay, AllDayConfig, "AllDay ablation: two denoising passes", denoise_passes=2)
 register("allday_denoise_always", AllDay, AllDayConfig,
          "AllDay ablation: night denoising whatever the noise estimate", denoise_min_noise=0.0)
+register("allday_altm", AllDay, AllDayConfig,
+         "AllDay ablation: both stages of Ahn et al.'s enhancer on the night search patch", enhancer="altm")
 register("allday_none", AllDay, AllDayConfig, "AllDay with every switch off (= ADTrack's behaviour)",
          denoise=False, scale_guard=False, update_skip=False)

@@ -8,6 +8,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from .. import compile_cache
 from ..boxes import Box, clip_box_to_frame
 from ..errors import BadFrameError
 from ..frames import as_rgb_uint8
@@ -32,6 +33,7 @@ class Tracker(ABC):
         """Start tracking the target in ``box`` (x, y, w, h; 0-based) on ``frame``."""
         rgb = as_rgb_uint8(frame)
         clipped = clip_box_to_frame(box, rgb.shape)
+        compile_cache.ensure_compiled(self.name)  # on a new machine: its kernels, on every core
         self._frame_shape = rgb.shape[:2]
         self._init(rgb, clipped)
         self._last_box = clipped
