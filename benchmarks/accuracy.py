@@ -40,7 +40,7 @@ from adtrack.synthetic import low_light  # noqa: E402
 
 DEFAULT_TRACKERS = ("allday", "adtrack", "autotrack", "bacf", "opencv_csrt",
                     "allday_no_denoise", "allday_no_guard", "allday_skip", "allday_night_nocn",
-                    "allday_denoise2")
+                    "allday_denoise2", "allday_altm")
 ALIASES = {"csrt": "opencv_csrt"}
 
 

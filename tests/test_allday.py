@@ -29,7 +29,7 @@ def _run(name: str, seq, n: int | None = None, **overrides) -> tuple[np.ndarray,
 def test_registered_with_ablation_presets() -> None:
     names = adtrack.available()
     for name in ("allday", "allday_no_denoise", "allday_no_guard", "allday_skip", "allday_none",
-                 "allday_night_nocn", "allday_denoise2"):
+                 "allday_night_nocn", "allday_denoise2", "allday_altm"):
         assert name in names
     assert isinstance(adtrack.create("allday"), AllDay)
     c = adtrack.registry.make_config("allday_no_guard")
