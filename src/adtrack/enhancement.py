@@ -32,25 +32,40 @@ _LUMA = np.array(LUMA_WEIGHTS, np.float32) / np.float32(255.0)
 
 
 @numba.njit(cache=True, nogil=True)
+def _luminance(img, weights, out):  # pragma: no cover - compiled
+    # (r w0 + g w1) + b w2 in float32, the order of numpy's three passes, in one pass
+    flat = img.reshape(-1)
+    lum = out.reshape(-1)
+    w0, w1, w2 = weights[0], weights[1], weights[2]
+    for p in range(lum.size):
+        lum[p] = np.float32(flat[3 * p]) * w0 + np.float32(flat[3 * p + 1]) * w1 + np.float32(flat[3 * p + 2]) * w2
+
+
+@numba.njit(cache=True, nogil=True)
 def _apply_gain(img, lum, lg, out):  # pragma: no cover - compiled
-    h, w = img.shape[0], img.shape[1]
-    for i in range(h):
-        for j in range(w):
-            v = lum[i, j]
-            gain = lg[i, j] / v if v > 0 else np.float32(0.0)
-            for c in range(3):
-                # gain * (channel/255) * 255, then MATLAB im2uint8: round half up, saturate
-                x = gain * img[i, j, c] + np.float32(0.5)
-                out[i, j, c] = 255 if x >= 255.0 else np.uint8(x)
+    # per pixel gain = lg / lum (0 where lum == 0), then per channel gain * channel + 0.5 truncated and
+    # saturated: MATLAB's im2uint8 of gain * (channel / 255), the x 255 cancelled; on flat rows, float32
+    lv = lum.reshape(-1)
+    gv = lg.reshape(-1)
+    src = img.reshape(-1)
+    dst = out.reshape(-1)
+    zero = np.float32(0.0)
+    half = np.float32(0.5)
+    top = np.float32(255.0)
+    for p in range(lv.size):
+        v = lv[p]
+        gain = gv[p] / v if v > zero else zero
+        for c in range(3):
+            x = gain * np.float32(src[3 * p + c]) + half
+            dst[3 * p + c] = np.uint8(255) if x >= top else np.uint8(x)
 
 
 def _global_adaptation(arr: np.ndarray, log_delta: float) -> tuple[np.ndarray, np.ndarray]:
     """Lw and Lg (float32 HxW) of a checked uint8 patch."""
     # elementwise products and sums (BLAS would pick a CPU-dependent kernel), logs in float64 rounded
     # once to float32 (numpy's float32 log and log1p take other code paths on AVX-512, AVX2 and ARM)
-    lum = arr[:, :, 0] * _LUMA[0]
-    lum += arr[:, :, 1] * _LUMA[1]
-    lum += arr[:, :, 2] * _LUMA[2]
+    lum = np.empty(arr.shape[:2], np.float32)
+    _luminance(arr, _LUMA, lum)
     lw_max = float(lum.max())
     lum64 = lum.astype(np.float64)
     lw_aver = math.exp(float(np.log(lum64 + log_delta).mean()))
