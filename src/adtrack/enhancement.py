@@ -38,7 +38,8 @@ def _luminance(img, weights, out):  # pragma: no cover - compiled
     lum = out.reshape(-1)
     w0, w1, w2 = weights[0], weights[1], weights[2]
     for p in range(lum.size):
-        lum[p] = np.float32(flat[3 * p]) * w0 + np.float32(flat[3 * p + 1]) * w1 + np.float32(flat[3 * p + 2]) * w2
+        r, g, b = np.float32(flat[3 * p]), np.float32(flat[3 * p + 1]), np.float32(flat[3 * p + 2])
+        lum[p] = r * w0 + g * w1 + b * w2
 
 
 @numba.njit(cache=True, nogil=True)
