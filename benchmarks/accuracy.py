@@ -91,7 +91,7 @@ NIGHT_RENDERINGS: dict[str, dict[str, float]] = {
     "night_dark": {"exposure": 0.015},  # darker: ~2.3x less light, more relative shot noise
     "night_noisy": {"full_well": 1500.0, "read_noise": 0.006},  # a small sensor: 4x shot, 2.4x read noise
 }
-CONDITIONS = ("day", *NIGHT_RENDERINGS, "night_isp")
+CONDITIONS = ("day", *NIGHT_RENDERINGS, "night_isp", "night_lights")
 
 
 def night_isp(frame: np.ndarray, seed: int = 0) -> np.ndarray:
@@ -113,12 +113,44 @@ def night_isp(frame: np.ndarray, seed: int = 0) -> np.ndarray:
     return np.ascontiguousarray(cv2.imdecode(buf, cv2.IMREAD_COLOR)[:, :, ::-1])
 
 
+def night_lights(frame: np.ndarray, index: int, seed: int = 0) -> np.ndarray:
+    """A street-lit night: a dim blue ambient light (0.4% of the day's) plus four warm (sodium) pools
+    of light, Gaussian, a quarter of the frame height wide, at 3-15% of the day's light, drifting
+    slowly across the frame as a moving camera sees them, so a target crosses light and shadow; then
+    shot and read noise, gamma 2.2 and JPEG quality 80. The pools depend on ``seed`` (one layout per
+    sequence), the noise on ``index``. Not :func:`adtrack.synthetic.low_light`'s model."""
+    import cv2
+
+    h, w = frame.shape[:2]
+    layout = np.random.default_rng([seed, 11])
+    centres = layout.random((4, 2)) * np.array([h, w])
+    drift = (layout.random((4, 2)) - 0.5) * np.array([h, w]) * 0.004  # pixels per frame
+    strength = 0.03 + 0.12 * layout.random(4)
+    ys, xs = np.mgrid[0:h, 0:w].astype(np.float32)
+    radius = np.float32(h / 4.0)
+    light = np.zeros((h, w), np.float32)
+    for (cy, cx), (dy, dx), k in zip(centres, drift, strength, strict=True):
+        py, px = (cy + dy * index) % h, (cx + dx * index) % w
+        light += np.float32(k) * np.exp(-((ys - py) ** 2 + (xs - px) ** 2) / (2 * radius * radius))
+    illum = light[:, :, None] * np.array([1.0, 0.72, 0.4], np.float32)
+    illum += np.array([0.003, 0.004, 0.006], np.float32)
+    lin = (frame.astype(np.float32) / np.float32(255.0)) ** np.float32(2.2) * illum
+    rng = np.random.default_rng([seed, index, 13])
+    sigma = np.sqrt(lin / np.float32(4000.0) + np.float32(0.003) ** 2)
+    v = np.clip(lin + sigma * rng.standard_normal(lin.shape, dtype=np.float32), 0, 1)
+    out = np.clip(np.round(v ** np.float32(1 / 2.2) * 255.0), 0, 255).astype(np.uint8)
+    ok, buf = cv2.imencode(".jpg", out[:, :, ::-1], [cv2.IMWRITE_JPEG_QUALITY, 80])
+    return np.ascontiguousarray(cv2.imdecode(buf, cv2.IMREAD_COLOR)[:, :, ::-1])
+
+
 def _frames(seq: Sequence, n: int, condition: str) -> list[np.ndarray]:
     frames = [seq.frame(i) for i in range(n)]
     if condition in NIGHT_RENDERINGS:
         frames = [low_light(f, seed=i, **NIGHT_RENDERINGS[condition]) for i, f in enumerate(frames)]
     elif condition == "night_isp":
         frames = [night_isp(f, seed=i) for i, f in enumerate(frames)]
+    elif condition == "night_lights":
+        frames = [night_lights(f, i) for i, f in enumerate(frames)]
     return frames
 
 
