@@ -517,7 +517,7 @@ def _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, scale
         c_lo = min(c_lo, x0 - 1)  # a left padding column: its bytes are the tables' index
     if pad_hi:
         c_hi = max(c_hi, x1 + 1)
-    t_lo = _value_tables(start, alpha, 0, pad_lo)
+    t_lo = _value_tables(start, alpha, np.int64(0), pad_lo)  # not a literal 0: one signature
     t_hi = _value_tables(start, alpha, dw - pad_hi, dw)
     col_off = c_lo * cn
     n_cols = (c_hi - c_lo) * cn
@@ -746,10 +746,11 @@ def _linear_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, are
     """2.4.2 ``resizeGeneric_`` with the uint8 bilinear (or area-mode bilinear) coefficients."""
     inv_x = dw / sw  # cv::resize's inv_scale and scale = 1 / inv_scale, both kept as it computes them
     inv_y = dh / sh
-    xofs, a0, a1, xmax = _linear_coeffs(sw, dw, 1.0 / inv_x, inv_x, area_mode, True)
+    # np.bool_: a run-time flag, one compiled signature for both axes (literals compile one each)
+    xofs, a0, a1, xmax = _linear_coeffs(sw, dw, 1.0 / inv_x, inv_x, area_mode, np.bool_(True))
     i0, i1, w0, w1 = _linear_elements(xofs, a0, a1, xmax, cn)
     offs, lanes = _linear_pixels(i0, w0, w1, cn)
-    yofs, b0, b1, _ = _linear_coeffs(sh, dh, 1.0 / inv_y, inv_y, area_mode, False)
+    yofs, b0, b1, _ = _linear_coeffs(sh, dh, 1.0 / inv_y, inv_y, area_mode, np.bool_(False))
     width = dw * cn
     s = np.zeros(sw * cn + 8, dtype=np.int32)  # slack for the 8-lane loads
     row0 = np.zeros(width + 1, dtype=np.int32)  # the sums of source rows have0 and have1
@@ -786,39 +787,46 @@ def _linear_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, are
 
 
 @numba.njit(cache=True)
-def _resize_crop(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, area):  # pragma: no cover - numba
-    """2.4.2 ``cv::resize`` of the (sh, sw) crop at (top, left) of the (bh, bw, cn) source into the flat
-    (dh, dw, cn) ``out``. Source element (y, x, c) is ``flat[y * rs + x * ps + c]``; crop rows and
-    columns outside the source are clamped to it (replicate padding). An unchanged size is a copy,
-    as every 2.4.2 path gives then."""
-    if sh == dh and sw == dw:
-        width = dw * cn
-        for sy in range(sh):
-            row = min(max(top + sy, 0), bh - 1)
-            _load_row(flat, row * rs, ps, bw, cn, left, sw, out[sy * width:(sy + 1) * width])
-        return
-    scale_x = 1.0 / (dw / sw)
-    scale_y = 1.0 / (dh / sh)
-    if area and scale_x >= 1 and scale_y >= 1:
-        ix = int(np.rint(scale_x))
-        iy = int(np.rint(scale_y))
-        if abs(scale_x - ix) < _DBL_EPS and abs(scale_y - iy) < _DBL_EPS:
-            _area_fast_kernel(flat, rs, ps, bh, bw, cn, top, left, sw, out, dh, dw, ix, iy)
-        else:
-            _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, scale_x, scale_y)
-    else:
-        _linear_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, area)
-
-
-@numba.njit(cache=True)
 def _resize_many(flat, rs, ps, bh, bw, cn, tops, lefts, sizes, area, todo, out):  # pragma: no cover - numba
-    """:func:`_resize_crop` of the crops marked in ``todo`` into ``out[i]`` ((n, dh, dw, cn) uint8,
-    C-contiguous)."""
+    """2.4.2 ``cv::resize`` of the crops marked in ``todo`` into ``out[i]`` ((n, dh, dw, cn) uint8,
+    C-contiguous): crop ``i`` is the ``sizes[i]`` rows and columns at (``tops[i]``, ``lefts[i]``) of
+    the (bh, bw, cn) source, resized with INTER_AREA if ``area[i]`` else INTER_LINEAR. Source element
+    (y, x, c) is ``flat[y * rs + x * ps + c]``; crop rows and columns outside the source are clamped
+    to it (replicate padding). An unchanged size is a copy, as every 2.4.2 path gives then. The one
+    compiled entry point of the module (single crops are runs of one): each entry point would
+    optimise and generate the machine code of all the kernels below again."""
     dh, dw = out.shape[1], out.shape[2]
+    width = dw * cn
     for i in range(out.shape[0]):
-        if todo[i]:
-            _resize_crop(flat, rs, ps, bh, bw, cn, tops[i], lefts[i], sizes[i, 0], sizes[i, 1],
-                         out[i].reshape(-1), dh, dw, area[i])
+        if not todo[i]:
+            continue
+        top, left, sh, sw = tops[i], lefts[i], sizes[i, 0], sizes[i, 1]
+        dst = out[i].reshape(-1)
+        if sh == dh and sw == dw:
+            for sy in range(sh):
+                row = min(max(top + sy, 0), bh - 1)
+                _load_row(flat, row * rs, ps, bw, cn, left, sw, dst[sy * width:(sy + 1) * width])
+            continue
+        scale_x = 1.0 / (dw / sw)
+        scale_y = 1.0 / (dh / sh)
+        if area[i] and scale_x >= 1 and scale_y >= 1:
+            ix = int(np.rint(scale_x))
+            iy = int(np.rint(scale_y))
+            if abs(scale_x - ix) < _DBL_EPS and abs(scale_y - iy) < _DBL_EPS:
+                _area_fast_kernel(flat, rs, ps, bh, bw, cn, top, left, sw, dst, dh, dw, ix, iy)
+            else:
+                _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, dst, dh, dw, scale_x, scale_y)
+        else:
+            _linear_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, dst, dh, dw, area[i])
+
+
+def _resize_one(flat: np.ndarray, rs: int, ps: int, bh: int, bw: int, cn: int, top: int, left: int,
+                h: int, w: int, out: np.ndarray, area: bool) -> None:
+    """:func:`_resize_many` of one crop into the C-contiguous ``out`` ((dh, dw[, cn]) uint8)."""
+    dh, dw = out.shape[0], out.shape[1]
+    _resize_many(flat, rs, ps, bh, bw, cn, np.array([top], np.int64), np.array([left], np.int64),
+                 np.array([[h, w]], np.int64), np.array([area]), np.ones(1, np.bool_),
+                 out.reshape(1, dh, dw, cn))
 
 
 def _flat_source(img: np.ndarray) -> tuple[np.ndarray, int, int]:
@@ -862,7 +870,7 @@ def resize_cv24(src: np.ndarray, out_size_hw: Sequence[int], area: bool, out: np
         raise BadFrameError(f"resize_cv24 out must be C-contiguous uint8 {shape}, got {out.dtype} "
                             f"{out.shape}")
     flat, rs, ps = _flat_source(img)
-    _resize_crop(flat, rs, ps, sh, sw, cn, 0, 0, sh, sw, out.reshape(-1), dh, dw, area)
+    _resize_one(flat, rs, ps, sh, sw, cn, 0, 0, sh, sw, out, bool(area))
     return out
 
 
@@ -889,8 +897,8 @@ def resize_cv24_crop(base: np.ndarray, top: int, left: int, size_hw: Sequence[in
         raise BadFrameError(f"resize_cv24_crop out must be C-contiguous uint8 {shape}, got {out.dtype} "
                             f"{out.shape}")
     flat, rs, ps = _flat_source(base)
-    _resize_crop(flat, rs, ps, base.shape[0], base.shape[1], base.shape[2], int(top), int(left), h, w,
-                 out.reshape(-1), dh, dw, bool(area))
+    _resize_one(flat, rs, ps, base.shape[0], base.shape[1], base.shape[2], int(top), int(left), h, w,
+                out, bool(area))
     return out
 
 

@@ -174,12 +174,10 @@ def _best_channel_gradients(planar, bm2, bgx, bgy):
 
     Central differences halved, one-sided (not halved) at the borders, as gradientMex ``grad1``.
     The interior loop is branch-free so that LLVM vectorises it; colour images take all three
-    channels per pixel in registers (the same comparisons in the same channel order).
+    channels per pixel in registers (the same comparisons in the same channel order), in
+    :func:`_best_of_three_gradients`, which the fHOG kernel calls for them instead.
     """
     d, h, w = planar.shape
-    if d == 3:
-        _best_of_three_gradients(planar, bm2, bgx, bgy)
-        return
     for y in range(h):
         yp = max(y - 1, 0)
         yn = min(y + 1, h - 1)
@@ -210,13 +208,13 @@ def _best_channel_gradients(planar, bm2, bgx, bgy):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _grad_mag(planar, obins, approx, bm2, bgx, bgy, mag, ori, rows, irow, s_inv2):
-    """gradientMag of a (C, H, W) image and the per-pixel inputs of :func:`_grad_hist`, row-major
-    (H, W): ``mag`` = magnitude * ``s_inv2``, ``ori`` = nearest orientation bin of the full
-    orientation in [0, 2pi) (``obins``, :func:`_orientation_bins`). ``bm2``, ``bgx``, ``bgy`` (H, W)
-    and ``rows`` (2, W) are float32 scratch, ``irow`` (W,) int32."""
-    d, h, w = planar.shape
-    _best_channel_gradients(planar, bm2, bgx, bgy)
+def _grad_mag(obins, approx, bm2, bgx, bgy, mag, ori, rows, irow, s_inv2):
+    """gradientMag from the best channel's squared norm and gradients (H, W) of
+    :func:`_best_channel_gradients` and the per-pixel inputs of :func:`_grad_hist`, row-major (H, W):
+    ``mag`` = magnitude * ``s_inv2``, ``ori`` = nearest orientation bin of the full orientation in
+    [0, 2pi) (``obins``, :func:`_orientation_bins`). ``rows`` (2, W) is float32 scratch, ``irow``
+    (W,) int32."""
+    h, w = bm2.shape
     inv = rows[0]
     magrow = rows[1]
     sign = np.uint32(0x80000000)
@@ -464,59 +462,6 @@ def _normalise_windowed(out, r1, r2, nmat, hb, wb, n_orients, clip, wt):
 
 
 @numba.njit(cache=True, error_model="numpy")
-def _fhog_into(planar, obins, bin_size, n_orients, clip, approx, res, sc, window,
-               cxy=False):  # pragma: no cover - numba
-    """fHOG of a (C, H, W) float32 image into ``res`` (H // bin, W // bin, 3 * n_orients + 4), with the
-    scratch of :func:`_fhog_scratch`; multiplied by the float32 ``window`` (H // bin, W // bin) unless
-    it is empty. With ``cxy``, ``res`` is (3 * n_orients + 4, W // bin, H // bin) (the histograms' own
-    order: no transpose) and ``window`` the (W // bin, H // bin) transposed window, never empty."""
-    bm2, bgx, bgy, mag, ori, rows, irow, r1, r2, out = sc
-    d, h, w = planar.shape
-    hb = h // bin_size
-    wb = w // bin_size
-    nbo = hb * wb * n_orients
-    s = np.float32(bin_size)
-    _grad_mag(planar, obins, approx, bm2, bgx, bgy, mag, ori, rows, irow, _ONE / s / s)
-    r1[:] = _ZERO
-    _grad_hist(mag, ori, r1, h, w, bin_size, n_orients * 2)
-    for i in range(nbo):
-        r2[i] = r1[i] + r1[i + nbo]
-    nmat = _norm_matrix(r2, n_orients, hb, wb, bin_size)
-    if cxy:
-        _normalise_windowed(res, r1, r2, nmat, hb, wb, n_orients, clip, window)
-        return
-    wt = np.ones((wb, hb), dtype=np.float32) if window.size == 0 else np.ascontiguousarray(window.T)
-    _normalise_windowed(out, r1, r2, nmat, hb, wb, n_orients, clip, wt)
-    n_out = 3 * n_orients + 4
-    # x outer: the reads out[:, x, y] walk along cached lines (y outer took a new line per read)
-    for x in range(wb):
-        for y in range(hb):
-            dst = res[y, x]
-            for ch in range(n_out):
-                dst[ch] = out[ch, x, y]
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _fhog_scratch(h, w, bin_size, n_orients):  # pragma: no cover - numba
-    hb = h // bin_size
-    wb = w // bin_size
-    f32 = np.float32
-    return (np.empty((h, w), f32), np.empty((h, w), f32), np.empty((h, w), f32), np.empty((h, w), f32),
-            np.empty((h, w), np.int32), np.empty((2, w), f32), np.empty(w, np.int32),
-            np.empty(2 * n_orients * hb * wb, f32),
-            np.empty(n_orients * hb * wb, f32), np.empty((3 * n_orients + 4, wb, hb), f32))
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _fhog_kernel(planar, obins, bin_size, n_orients, clip, approx):  # pragma: no cover - numba
-    d, h, w = planar.shape
-    res = np.empty((h // bin_size, w // bin_size, 3 * n_orients + 4), dtype=np.float32)
-    sc = _fhog_scratch(h, w, bin_size, n_orients)
-    _fhog_into(planar, obins, bin_size, n_orients, clip, approx, res, sc, np.empty((0, 0), dtype=np.float32))
-    return res
-
-
-@numba.njit(cache=True, error_model="numpy")
 def _deinterleave(img, planar):  # pragma: no cover - numba
     """(H, W, D) -> (D, H, W) float32, one source row at a time (a pure conversion)."""
     h, w, d = img.shape
@@ -547,13 +492,54 @@ def _to_planar(arr):
 @numba.njit(cache=True, error_model="numpy")
 def _fhog_stack_kernel(stack, obins, bin_size, n_orients, clip, approx, out, window,
                        cxy=False):  # pragma: no cover - numba
-    """:func:`_fhog_kernel` of every (H, W, D) image of ``stack`` into ``out[n]`` (one planar buffer)."""
+    """fHOG of every (H, W, D) image of ``stack`` into ``out[i]`` ((H // bin, W // bin, 3 * n_orients
+    + 4)), multiplied by the float32 ``window`` (H // bin, W // bin) unless it is empty. With ``cxy``,
+    ``out[i]`` is (3 * n_orients + 4, W // bin, H // bin) (the histograms' own order: no transpose) and
+    ``window`` the (W // bin, H // bin) transposed window, never empty. The stages are called from
+    here, one level deep: numba optimises and generates the machine code of a callee once more for
+    every level above it."""
     n, h, w, d = stack.shape
-    planar = np.empty((d, h, w), dtype=np.float32)
-    sc = _fhog_scratch(h, w, bin_size, n_orients)
+    hb = h // bin_size
+    wb = w // bin_size
+    nbo = hb * wb * n_orients
+    n_out = 3 * n_orients + 4
+    f32 = np.float32
+    planar = np.empty((d, h, w), f32)
+    bm2 = np.empty((h, w), f32)  # the best channel's squared norm and gradients
+    bgx = np.empty((h, w), f32)
+    bgy = np.empty((h, w), f32)
+    mag = np.empty((h, w), f32)
+    ori = np.empty((h, w), np.int32)
+    rows = np.empty((2, w), f32)
+    irow = np.empty(w, np.int32)
+    r1 = np.empty(2 * nbo, f32)
+    r2 = np.empty(nbo, f32)
+    chans = np.empty((n_out, wb, hb), f32)
+    s = np.float32(bin_size)
     for i in range(n):
         _deinterleave(stack[i], planar)
-        _fhog_into(planar, obins, bin_size, n_orients, clip, approx, out[i], sc, window, cxy)
+        if d == 3:
+            _best_of_three_gradients(planar, bm2, bgx, bgy)
+        else:
+            _best_channel_gradients(planar, bm2, bgx, bgy)
+        _grad_mag(obins, approx, bm2, bgx, bgy, mag, ori, rows, irow, _ONE / s / s)
+        r1[:] = _ZERO
+        _grad_hist(mag, ori, r1, h, w, bin_size, n_orients * 2)
+        for k in range(nbo):
+            r2[k] = r1[k] + r1[k + nbo]
+        nmat = _norm_matrix(r2, n_orients, hb, wb, bin_size)
+        res = out[i]
+        if cxy:
+            _normalise_windowed(res, r1, r2, nmat, hb, wb, n_orients, clip, window)
+            continue
+        wt = np.ones((wb, hb), dtype=np.float32) if window.size == 0 else np.ascontiguousarray(window.T)
+        _normalise_windowed(chans, r1, r2, nmat, hb, wb, n_orients, clip, wt)
+        # x outer: the reads chans[:, x, y] walk along cached lines (y outer took a new line per read)
+        for x in range(wb):
+            for y in range(hb):
+                dst = res[y, x]
+                for ch in range(n_out):
+                    dst[ch] = chans[ch, x, y]
 
 
 def fhog_stack(
@@ -677,5 +663,6 @@ def fhog_planar(
     hb, wb = h // cell_size, w // cell_size
     if hb == 0 or wb == 0:
         return np.zeros((hb, wb, fhog_num_channels(n_orients)), dtype=np.float32)
-    approx = _approx_code(approx_rsqrt)
-    return _fhog_kernel(planar, _bins_table(int(n_orients)), cell_size, n_orients, np.float32(clip), approx)
+    # as a stack of one channels-last image: fhog_stack's kernel, one fewer to compile
+    return fhog_stack(np.ascontiguousarray(planar.transpose(1, 2, 0))[None], cell_size, n_orients, clip,
+                      approx_rsqrt=approx_rsqrt)[0]
