@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from .errors import BadFrameError
 from .illumination import DEFAULT_DELTA, LUMA_WEIGHTS
+from .jit import njit
 
 _WR, _WG, _WB = (w / 255.0 for w in LUMA_WEIGHTS)
 
@@ -31,7 +31,7 @@ def _check_patch(patch: np.ndarray) -> np.ndarray:
 _LUMA = np.array(LUMA_WEIGHTS, np.float32) / np.float32(255.0)
 
 
-@numba.njit(cache=True, nogil=True)
+@njit
 def _apply_gain(img, lum, lg, out):  # pragma: no cover - compiled
     h, w = img.shape[0], img.shape[1]
     for i in range(h):

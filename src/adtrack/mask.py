@@ -8,10 +8,10 @@ target-size box P in the middle of the patch. The authors' code uses k = 1 (the 
 from __future__ import annotations
 
 import cv2
-import numba
 import numpy as np
 
 from .errors import BadFrameError
+from .jit import njit
 from .rounding import matlab_round_int
 
 
@@ -81,7 +81,7 @@ def mask_to_cells(mask: np.ndarray, cells_hw: tuple[int, int]) -> np.ndarray:
     return cv2.resize(m, (cw, ch), interpolation=cv2.INTER_AREA)
 
 
-@numba.njit(cache=True, nogil=True)
+@njit
 def _cell_counts(d, r0, r1, c0, c1, lo, hi, cell, out):  # pragma: no cover - numba
     # out[i, j] = (number of pixels of cell (i, j) inside box [r0, r1) x [c0, c1) with lo < d < hi)
     # / cell^2; counts are small integers, so the mean is exact, as INTER_AREA's block mean

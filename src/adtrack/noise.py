@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from .errors import BadFrameError
+from .jit import njit
 
 
 def noise_sigma_and_mean(frame: np.ndarray) -> tuple[float, float]:
@@ -39,12 +39,12 @@ def noise_to_signal(frame: np.ndarray) -> float:
     return sigma / mean if mean > 0 else 0.0
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
+@njit(inline="always")
 def _second_difference(f, i, j, k):  # pragma: no cover - numba
     return np.int32(f[i, j - 1, k]) - 2 * np.int32(f[i, j, k]) + np.int32(f[i, j + 1, k])
 
 
-@numba.njit(cache=True, nogil=True)
+@njit
 def _laplacian_sums(f):  # pragma: no cover - numba
     h, w, ch = f.shape
     abs_sum = np.int64(0)

@@ -12,12 +12,12 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import cv2
-import numba
 import numpy as np
 
 from . import illumination
 from .datasets.sequence import Sequence
 from .errors import BadFrameError
+from .jit import njit
 
 BACKGROUNDS = ("coffee", "rocket", "astronaut", "generated")
 NIGHT_LUMINANCE_THRESHOLD = illumination.DEFAULT_TAU  # ADTrack's day/night switch (log-average luminance)
@@ -64,7 +64,7 @@ def _uniform16(seed: int, n: int) -> np.ndarray:
     return raw.view(np.uint16)[:n]
 
 
-@numba.njit(cache=True, nogil=True)
+@njit
 def _render_low_light(frame, to_signal, to_uint8, quantiles, u16, inv_full_well, read_var):
     h, w, _ = frame.shape
     out = np.empty_like(frame)

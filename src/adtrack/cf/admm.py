@@ -14,9 +14,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
+from ..jit import njit
 from .fourier import fft, fft2, ifft, ifft2, irfft, irfft2, rfft, rfft2
 from .lanes import conj_dot2, sq_norm
 from .matmul import SupportChain
@@ -59,7 +59,7 @@ def sum_xx_einsum(xf: np.ndarray) -> np.ndarray:
     return np.einsum("ijk,ijk->ij", xf.real, xf.real) + np.einsum("ijk,ijk->ij", xf.imag, xf.imag)
 
 
-@numba.njit(cache=True)
+@njit
 def _sum_xx_sequential(xf):  # pragma: no cover - numba
     # the einsums' arithmetic in one pass: on the strided real/imag views einsum sums the channels
     # one after another in float32, so these are its bits (a test checks it)
@@ -297,7 +297,7 @@ def support_transform(size_hw: tuple[int, int], support_hw: tuple[int, int],
     return tr
 
 
-@numba.njit(cache=True)
+@njit
 def _g_and_q(xf, yf, h_f, l_f, s_xx, mu, T, g_out, q_out, zero_hl=False):  # pragma: no cover - numba
     """:func:`g_step` per frequency, also writing the H-step input ``q = mu g + l``. ``zero_hl``: h and
     l are all zero (the first iteration) and are not read: the sums S_lx and S_hx are +0 and their
@@ -335,7 +335,7 @@ def _g_and_q(xf, yf, h_f, l_f, s_xx, mu, T, g_out, q_out, zero_hl=False):  # pra
                     q_out[i, j, c] = mu * g + lv
 
 
-@numba.njit(cache=True)
+@njit
 def _l_update(l_f, g_f, h_f, mu, zero_l=False):  # pragma: no cover - numba
     """``l += mu (g - h)``; ``zero_l``: l is all zero and not read (``0 + mu (g - h)``, the same bits).
 
@@ -353,7 +353,7 @@ def _l_update(l_f, g_f, h_f, mu, zero_l=False):  # pragma: no cover - numba
             a[k] += mu * (g[k] - h[k])
 
 
-@numba.njit(cache=True, nogil=True)
+@njit
 def _g_and_q_c64(xf, yf, h_f, l_f, s_xx, mu, T, c_other, h_other, zero_hl, g_out, q_out):  # pragma: no cover
     # complex64 / float32 G step fused with q = mu*g + l + c_other*h_other; zero_hl: h = l = 0 (first
     # iteration from zero), whose sums S_lx, S_hx vanish and are skipped (same values otherwise)
@@ -411,7 +411,7 @@ def g_and_q_step(
                  other, bool(zero_hl), g_out, q_out)
 
 
-@numba.njit(cache=True, nogil=True)
+@njit
 def _l_update_c64(l_f, g_f, h_f, mu, zero_l):  # pragma: no cover - numba
     a = l_f.reshape(-1)
     g = g_f.reshape(-1)
@@ -435,7 +435,7 @@ def l_update(l_f: np.ndarray, g_f: np.ndarray, h_f: np.ndarray, mu: float, zero_
 # of :mod:`.lanes` (16 lane-wise partial sums, a fixed tree), then the last n_ch % 8 channels in order.
 
 
-@numba.njit(cache=True, nogil=True)
+@njit
 def _g_and_q_c64_fm(xf, yf, h_f, l_f, s_xx, mu, T, c_other, h_other, zero_hl, pending, l_mu, l_zero,
                     g_out, q_out):  # pragma: no cover - numba
     # _g_and_q_c64 on flattened frequencies, one reciprocal per frequency, branches hoisted out of
@@ -533,7 +533,7 @@ def g_and_q_step_fm(
                     other, bool(zero_hl), pending, f32(l_mu if pending else 0.0), bool(l_zero), g_out, q_out)
 
 
-@numba.njit(cache=True, nogil=True)
+@njit
 def _sum_xx_c64(xf, out):  # pragma: no cover - numba
     n_rows, n_cols, n_ch = xf.shape
     n = n_rows * n_cols

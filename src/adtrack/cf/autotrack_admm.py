@@ -27,9 +27,9 @@ import math
 from dataclasses import dataclass, field
 from typing import Literal
 
-import numba
 import numpy as np
 
+from ..jit import njit
 from .fourier import fft2, half_to_full, ifft2, irfft2, rfft2
 from .lanes import conj_dot2
 
@@ -75,7 +75,7 @@ def response_variation(response: np.ndarray, disp: tuple[float, float], response
     return out
 
 
-@numba.njit(cache=True)
+@njit
 def _variation_kernel(rs, rps, out):  # pragma: no cover - numba
     """``out = abs(abs(rs - rps) / rps)`` elementwise in float32 (a 0 divisor: see the wrapper)."""
     n_rows, n_cols = rs.shape
@@ -105,7 +105,7 @@ def spectral_norm(a: np.ndarray) -> float:
     return float(_spectral_norm_kernel(m))
 
 
-@numba.njit(cache=True, error_model="numpy", inline="always")
+@njit(inline="always")
 def _max_abs(m):  # pragma: no cover - numba
     big = 0.0
     for i in range(m.shape[0]):
@@ -116,7 +116,7 @@ def _max_abs(m):  # pragma: no cover - numba
     return big
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit
 def _spectral_norm_kernel(a):  # pragma: no cover - numba
     n_rows, n_cols = a.shape
     scale = _max_abs(a)
@@ -217,7 +217,7 @@ def variation_window(w: np.ndarray, variation: np.ndarray, rows: slice, cols: sl
     w[rows, cols] = out
 
 
-@numba.njit(cache=True)
+@njit
 def _log_weights(pi, delta, out):  # pragma: no cover - numba
     """``out = delta * log(pi + 1)`` in single; the log in float64, rounded to single."""
     n_rows, n_cols = pi.shape
@@ -358,7 +358,7 @@ def train_autotrack(xf: np.ndarray, yf: np.ndarray, g_pre: np.ndarray, w: np.nda
     return g
 
 
-@numba.njit(cache=True)
+@njit
 def _lhd_kernel(w, lam, gamma_t, t, out):  # pragma: no cover - numba
     """``out = single(T ./ (lambda * w.^2 + gamma * T))`` in double, as numpy evaluates it (same bits)."""
     n_rows, n_cols = w.shape
@@ -368,7 +368,7 @@ def _lhd_kernel(w, lam, gamma_t, t, out):  # pragma: no cover - numba
             out[i, j] = np.float32(t / (w2 + gamma_t))
 
 
-@numba.njit(cache=True, inline="always")
+@njit(inline="always")
 def _conj_dot(a, b, i, j):  # pragma: no cover - numba
     """``sum_d conj(a[i, j, d]) b[i, j, d]`` of complex64 spectra, d in order, as (re, im) float32."""
     re = np.float32(0.0)
@@ -383,7 +383,7 @@ def _conj_dot(a, b, i, j):  # pragma: no cover - numba
     return re, im
 
 
-@numba.njit(cache=True)
+@njit
 def channel_response(g_f, xtf, out):  # pragma: no cover - numba
     """``out = sum_d conj(g_f) .* xtf`` (AT:170) on complex64 spectra (full or half), d summed in order."""
     n_rows, n_cols = xtf.shape[0], xtf.shape[1]
@@ -393,7 +393,7 @@ def channel_response(g_f, xtf, out):  # pragma: no cover - numba
             out[i, j] = complex(re, im)
 
 
-@numba.njit(cache=True)
+@njit
 def _init_sums(xf, g_pre, s_xx, s_gx):  # pragma: no cover - numba
     """``S_xx = sum_d conj(x) x`` (real) and ``sum_d conj(x) g_pre``, summed over d in order (the g-step
     forms ``Sgx_pre = x .* sum_d conj(x) g_pre`` per channel)."""
@@ -410,7 +410,7 @@ def _init_sums(xf, g_pre, s_xx, s_gx):  # pragma: no cover - numba
             s_gx[i, j] = complex(gr, gi)
 
 
-@numba.njit(cache=True)
+@njit
 def _g_step(xf, yf, h_f, l_f, g_pre, s_xx, s_gx, c1, c2, c3, c4, tgm, out, update_l, gamma_l, write_v,
             gamma_v, v):  # pragma: no cover - numba
     """The Sherman-Morrison g-step of ``AT:254-259`` in its operation order, per frequency::
@@ -502,7 +502,7 @@ def scale_rows(x: np.ndarray, weights: np.ndarray) -> None:
     _scale_rows(x, weights)
 
 
-@numba.njit(cache=True)
+@njit
 def _scale_rows(x, lhd):  # pragma: no cover - numba
     """``x = lhd .* x`` in place, the real (H, W) ``lhd`` broadcast over the channels; ``x`` is
     (H, W, D) complex64 (both parts scaled) or float32."""

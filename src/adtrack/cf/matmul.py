@@ -11,17 +11,18 @@ loops run along ``j`` (independent outputs), which LLVM vectorises without reord
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 from llvmlite import ir
 from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+from ..jit import njit
+
 __all__ = ["cmatmul", "cmatmul_batched", "matmul", "matmul_batched", "SupportChain"]
 
 
-@numba.njit(cache=True, nogil=True)
+@njit
 def _accumulate(a_re, a_im, b, b_swapped, out):  # pragma: no cover - numba
     """``out[i] = sum_k (a_re[i, k] b[k] + a_im[i, k] b_swapped[k])`` over rows of length L, k ascending
     (each step adds the two products in that order); ``a_im`` empty: the first term only. Four output
@@ -160,7 +161,7 @@ _ctile4, _ctile3, _ctile2, _ctile1 = (_make_tile(True, r) for r in (4, 3, 2, 1))
 _rtile4, _rtile3, _rtile2, _rtile1 = (_make_tile(False, r) for r in (4, 3, 2, 1))
 
 
-@numba.njit(cache=True, nogil=True, inline="always")
+@njit(inline="always")
 def _tile(two, rows, a_re, a_im, b, out, i, j):  # pragma: no cover - numba
     if two:
         if rows == 4:
@@ -181,7 +182,7 @@ def _tile(two, rows, a_re, a_im, b, out, i, j):  # pragma: no cover - numba
         _rtile1(a_re, a_re, b, out, i, j)
 
 
-@numba.njit(cache=True, nogil=True)
+@njit
 def _tiled(a_re, a_im, b, out):  # pragma: no cover - numba
     """:func:`_accumulate` of C-contiguous float32 operands (``a_im`` empty: real products; else ``b``
     holds (re, im) pairs) by register tiles, the last < 16 columns by the loop version (the same
@@ -214,7 +215,7 @@ def _tiled(a_re, a_im, b, out):  # pragma: no cover - numba
                 out[r, n16 + c] = res[r, c]
 
 
-@numba.njit(cache=True, nogil=True)
+@njit
 def _swap_to(b, dst):  # pragma: no cover - numba
     """(K, 2N) float32 rows of (re, im) pairs -> (-im, re) pairs: ``i * b`` as the same layout."""
     kn, n2 = b.shape
@@ -224,14 +225,16 @@ def _swap_to(b, dst):  # pragma: no cover - numba
             dst[k, j + 1] = b[k, j]
 
 
-@numba.njit(cache=True, nogil=True)
-def _complex_stack(a_re, a_im, bf, out):  # pragma: no cover - numba
-    # out[s] = a @ b[s] on the (S, K, 2N) float32 view of a complex64 stack
-    for s in range(bf.shape[0]):
-        _tiled(a_re, a_im, bf[s], out[s])
+@njit
+def _tiled_stack(a_re, a_im, b, out):  # pragma: no cover - numba
+    """:func:`_tiled` of every ``b[s]`` into ``out[s]``: complex products on the (S, K, 2N) float32 view of
+    a complex64 stack, or real ones with ``a_im`` empty (one entry point for both: each would optimise
+    and generate the machine code of :func:`_tiled` again)."""
+    for s in range(b.shape[0]):
+        _tiled(a_re, a_im, b[s], out[s])
 
 
-@numba.njit(cache=True, nogil=True)
+@njit
 def _support_chain(iy_re, iy_im, q, ix_re, ix_im, fx_re, fx_im, fy_re, fy_im, factor, a, h, b, out
                    ):  # pragma: no cover - numba
     # the four products of support_chain on float32 (re, im) views, each exactly as cmatmul /
@@ -287,14 +290,7 @@ class SupportChain:
 def _complex_into(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> None:
     """(M, K) x (S, K, N) complex64 into ``out`` (S, M, N): real rows of (re, im) pairs, a's parts apart."""
     bf = np.ascontiguousarray(b).view(np.float32)
-    _complex_stack(np.ascontiguousarray(a.real), np.ascontiguousarray(a.imag), bf, out.view(np.float32))
-
-
-@numba.njit(cache=True, nogil=True)
-def _real_stack(a, b, out):  # pragma: no cover - numba
-    empty = np.empty((0, 0), dtype=a.dtype)
-    for s in range(b.shape[0]):
-        _tiled(a, empty, b[s], out[s])
+    _tiled_stack(np.ascontiguousarray(a.real), np.ascontiguousarray(a.imag), bf, out.view(np.float32))
 
 
 def _check(a: np.ndarray, b: np.ndarray, out: np.ndarray | None, shape: tuple[int, ...], dtype) -> np.ndarray:
@@ -353,10 +349,10 @@ def matmul_batched(a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None) 
         raise ValueError(f"matmul_batched shapes {a.shape} and {b.shape} do not chain")
     out = _check(a, b, out, (b.shape[0], a.shape[0], b.shape[2]), _real_dtype(a, "matmul_batched"))
     ac, bc = np.ascontiguousarray(a), np.ascontiguousarray(b)
+    empty = np.empty((0, 0), dtype=a.dtype)
     if a.dtype == np.float32:
-        _real_stack(ac, bc, out)
+        _tiled_stack(ac, empty, bc, out)
     else:
-        empty = np.empty((0, 0), dtype=a.dtype)
         for s in range(bc.shape[0]):
             _accumulate(ac, empty, bc[s], bc[s], out[s])
     return out

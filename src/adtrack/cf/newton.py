@@ -11,9 +11,9 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-import numba
 import numpy as np
 
+from ..jit import njit
 from .labels import centered_offsets
 
 
@@ -75,7 +75,7 @@ def resp_newton(
     return Peak(float(disp_row), float(disp_col), int(sind), float(final[sind]), final)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit
 def _peak_kernel(response, rf, ky, kx, iterations, tol):  # pragma: no cover - numba
     """The whole of ``resp_newton`` after the spectra: grid peaks (as :func:`grid_argmax`, NaN first as
     ``np.argmax``), Newton, the reverts, the best scale (first maximum) and its wrapped displacement in
@@ -129,7 +129,7 @@ def _peak_kernel(response, rf, ky, kx, iterations, tol):  # pragma: no cover - n
     return disp_row, disp_col, sind, final
 
 
-@numba.njit(cache=True)
+@njit
 def _full_spectra(xh, width):  # pragma: no cover - numba
     """(H, W//2 + 1, S) half spectra -> (S, H, W) complex128 full spectra, ``X[k, w] = conj(X[-k, W - w])``
     for the missing columns (a conjugate and a widening: exact)."""
@@ -146,14 +146,14 @@ def _full_spectra(xh, width):  # pragma: no cover - numba
     return out
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit
 def _phases(k, t, out):  # pragma: no cover - numba
     """``out = exp(1i * k * t)``."""
     for i in range(k.size):
         out[i] = np.exp(1j * k[i] * t)
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit
 def _row_combination(e, r, out):  # pragma: no cover - numba
     """``out = e R`` (``sum_i e[i] R[i, :]``), summed over i in order, the columns innermost."""
     for j in range(out.size):
@@ -165,7 +165,7 @@ def _row_combination(e, r, out):  # pragma: no cover - numba
             out[j] += ei * ri[j]
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit
 def _newton_kernel(rf, ky, kx, init_y, init_x, iterations, tol):  # pragma: no cover - numba
     """Newton iterations per scale; returns final (y, x) in radians and the unnormalised scores.
 

@@ -24,7 +24,6 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-import numba
 import numpy as np
 from llvmlite import ir
 from numba import types
@@ -32,6 +31,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from ..errors import BadFrameError
+from ..jit import njit
 
 _COEF_BITS = 11
 _COEF_SCALE = 1 << _COEF_BITS
@@ -117,7 +117,7 @@ def _pair_sums(typingctx, out, o, src, i, wts, j):
     return types.void(out, o, src, i, wts, j), codegen
 
 
-@numba.njit(cache=True)
+@njit
 def _round_u8(v):  # pragma: no cover - numba
     """``saturate_cast<uchar>(float)``: cvRound (half to even) then clamp to [0, 255].
 
@@ -128,7 +128,7 @@ def _round_u8(v):  # pragma: no cover - numba
     return np.uint8(np.int32((v + _ROUND_MAGIC) - _ROUND_MAGIC))
 
 
-@numba.njit(cache=True)
+@njit
 def _area_table(ssize, dsize, scale_x, area_scale):  # pragma: no cover - numba
     """2.4.2's ``DecimateAlpha`` table, grouped by destination: start of each destination's run
     (plus the end), source pixel and float32 weight (which already holds the whole cell area)."""
@@ -158,7 +158,7 @@ def _area_table(ssize, dsize, scale_x, area_scale):  # pragma: no cover - numba
     return start, si, alpha
 
 
-@numba.njit(cache=True)
+@njit
 def _load_row(flat, rowbase, ps, bw, cn, left, sw, buf):  # pragma: no cover - numba
     """Columns ``clamp(left + x, 0, bw - 1)``, ``x < sw``, of the source row at ``flat[rowbase]`` into
     ``buf[:sw * cn]``, converted to ``buf``'s dtype (replicate padding, as
@@ -196,7 +196,7 @@ def _load_row(flat, rowbase, ps, bw, cn, left, sw, buf):  # pragma: no cover - n
         _repeat_pixel(buf, x1, sw, cn)
 
 
-@numba.njit(cache=True, inline="always")
+@njit(inline="always")
 def _repeat_pixel(buf, x_from, x_to, cn):  # pragma: no cover - numba
     """Pixels ``x_from + 1 .. x_to - 1`` of ``buf`` (``cn`` elements each) = pixel ``x_from``: doubling
     block copies (long contiguous runs the compiler vectorises) instead of a per-pixel loop."""
@@ -416,7 +416,7 @@ def _lane_vsteps(typingctx, sums, acc, n_tiles, n_full, n_rows, emit, mul, carry
     return types.void(sums, acc, n_tiles, n_full, n_rows, emit, mul, carry, dst_row, out, tail), codegen
 
 
-@numba.njit(cache=True)
+@njit
 def _lane_table(start, si, alpha, d_lo, d_hi, cn):  # pragma: no cover - numba
     """The area table per output element (pixel times channel) of the pixels ``d_lo <= d < d_hi``,
     elements grouped by the length of their run (so that no padding terms are added): group ``n``
@@ -452,7 +452,7 @@ def _lane_table(start, si, alpha, d_lo, d_hi, cn):  # pragma: no cover - numba
     return offs, wts, dest, base, first, count
 
 
-@numba.njit(cache=True)
+@njit
 def _value_tables(start, alpha, d_lo, d_hi):  # pragma: no cover - numba
     """``t[d - d_lo, v]`` = the run of output pixel ``d`` over a constant value ``v`` (0..255):
     ``((v w0 + v w1) + ...)`` in float32, the lane sums' operations and order."""
@@ -471,7 +471,7 @@ def _value_tables(start, alpha, d_lo, d_hi):  # pragma: no cover - numba
     return t
 
 
-@numba.njit(cache=True, inline="always")
+@njit(inline="always")
 def _table_sums(table, i, d, col, cols, cn, sums):  # pragma: no cover - numba
     # the lanes' sums of output pixel d from row i of its value table, indexed by each lane's byte of
     # the padding column ``col`` (element-major ``cols``)
@@ -483,7 +483,7 @@ def _table_sums(table, i, d, col, cols, cn, sums):  # pragma: no cover - numba
             sums[dst + r] = row[cols[src + r]]
 
 
-@numba.njit(cache=True)
+@njit
 def _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, scale_x, scale_y
                  ):  # pragma: no cover - numba
     """2.4.2 ``resizeArea_<uchar, float>``: one pass over the source rows, float32 sums.
@@ -598,7 +598,7 @@ def _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, scale
         sy += n_rows
 
 
-@numba.njit(cache=True)
+@njit
 def _area_fast_kernel(flat, rs, ps, bh, bw, cn, top, left, sw, out, dh, dw, iscale_x, iscale_y
                       ):  # pragma: no cover - numba
     """2.4.2 ``resizeAreaFast_<uchar, int>`` (integer factors): integer block sums times float 1/area."""
@@ -625,7 +625,7 @@ def _area_fast_kernel(flat, rs, ps, bh, bw, cn, top, left, sw, out, dh, dw, isca
             dst[x] = _round_u8(np.float32(total[x]) * scale)
 
 
-@numba.njit(cache=True)
+@njit
 def _linear_coeffs(ssize, dsize, scale, inv_scale, area_mode, clamp):  # pragma: no cover - numba
     """Source index and 11-bit weights per output index (``resize``'s ``xofs``/``ialpha`` or
     ``yofs``/``ibeta``), and the first index with no right neighbour. ``clamp`` applies the border
@@ -658,7 +658,7 @@ def _linear_coeffs(ssize, dsize, scale, inv_scale, area_mode, clamp):  # pragma:
     return ofs, w0, w1, limit
 
 
-@numba.njit(cache=True)
+@njit
 def _linear_elements(xofs, a0, a1, xmax, cn):  # pragma: no cover - numba
     """Per output element: offsets of the two source values in the int32 row and their weights. Past
     ``xmax`` 2.4.2 takes ``S[xofs] * 2048``, here the same integer as ``S * 2048 + S * 0``."""
@@ -683,7 +683,7 @@ def _linear_elements(xofs, a0, a1, xmax, cn):  # pragma: no cover - numba
     return i0, i1, w0, w1
 
 
-@numba.njit(cache=True)
+@njit
 def _linear_pixels(i0, w0, w1, cn):  # pragma: no cover - numba
     """For 3-channel rows: each output pixel's first source offset and its 8 lane weights (w0 for the
     pixel's channels and the 4th lane, w1 for the next source pixel's)."""
@@ -698,14 +698,14 @@ def _linear_pixels(i0, w0, w1, cn):  # pragma: no cover - numba
     return offs, lanes
 
 
-@numba.njit(cache=True)
+@njit
 def _hresize_row(s, i0, i1, w0, w1, out):  # pragma: no cover - numba
     """``HResizeLinear<uchar, int, short>``: exact integer sums of one int32 source row."""
     for x in range(i0.size):
         out[x] = s[i0[x]] * w0[x] + s[i1[x]] * w1[x]
 
 
-@numba.njit(cache=True)
+@njit
 def _hresize_row3(s, offs, lanes, out):  # pragma: no cover - numba
     """:func:`_hresize_row` of a 3-channel row, a pixel per 8-lane op (:func:`_pair_sums`; ``s`` with 7
     elements of slack, ``out`` with 1; past ``xmax`` the second pixel has weight 0)."""
@@ -713,7 +713,7 @@ def _hresize_row3(s, offs, lanes, out):  # pragma: no cover - numba
         _pair_sums(out, 3 * d, s, offs[d], lanes, 8 * d)
 
 
-@numba.njit(cache=True)
+@njit
 def _vresize_row(h0, h1, b0, b1, out, o):  # pragma: no cover - numba
     """``VResizeLinear`` with 2.4.2's ``VResizeLinearVec_32s8u``: the SSE2 approximation (``mulhi`` of
     rows shifted right by 4) for 16-wide and then 4-wide blocks, the exact scalar rounding for the rest.
@@ -740,7 +740,7 @@ def _vresize_row(h0, h1, b0, b1, out, o):  # pragma: no cover - numba
         dst[i] = np.uint8(min(max(v, 0), 255))
 
 
-@numba.njit(cache=True)
+@njit
 def _linear_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, area_mode
                    ):  # pragma: no cover - numba
     """2.4.2 ``resizeGeneric_`` with the uint8 bilinear (or area-mode bilinear) coefficients."""
@@ -786,7 +786,7 @@ def _linear_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, are
         _vresize_row(row0[:width], row1[:width], b0[dy], b1[dy], out, dy * width)
 
 
-@numba.njit(cache=True)
+@njit
 def _resize_many(flat, rs, ps, bh, bw, cn, tops, lefts, sizes, area, todo, out):  # pragma: no cover - numba
     """2.4.2 ``cv::resize`` of the crops marked in ``todo`` into ``out[i]`` ((n, dh, dw, cn) uint8,
     C-contiguous): crop ``i`` is the ``sizes[i]`` rows and columns at (``tops[i]``, ``lefts[i]``) of

@@ -13,9 +13,9 @@ from collections.abc import Sequence
 from typing import Literal, get_args
 
 import cv2
-import numba
 import numpy as np
 
+from ..jit import njit
 from .resize_cv24 import resize_cv24, resize_cv24_crop
 
 
@@ -117,7 +117,7 @@ def extract_patch(
     return out if out is not patch else np.ascontiguousarray(patch)
 
 
-@numba.njit(cache=True)
+@njit
 def _area_table(ssize, dsize, cn, scale):  # pragma: no cover - numba
     """OpenCV's ``computeResizeAreaTab``: (destination, source, float32 weight) triples, in its order."""
     di = np.empty(2 * ssize + 2, dtype=np.int64)
@@ -150,7 +150,7 @@ def _area_table(ssize, dsize, cn, scale):  # pragma: no cover - numba
     return di[:k], si[:k], alpha[:k]
 
 
-@numba.njit(cache=True)
+@njit
 def _resize_area_flat(flat, off, rs, sh, sw, cn, dst, scale_x, scale_y):  # pragma: no cover - numba
     """OpenCV ``ResizeArea_Invoker`` for uint8: the same float32 sums in the same order, cvRound, saturate.
 
@@ -191,7 +191,7 @@ def _resize_area_flat(flat, off, rs, sh, sw, cn, dst, scale_x, scale_y):  # prag
     _emit_area_row(dst[prev_dy], acc, orow, cn)
 
 
-@numba.njit(cache=True)
+@njit
 def _area_hpass(flat, base0, base1, cn, dwp, xstart, xsi, xal, hrows):  # pragma: no cover - numba
     """Horizontal area sums of the source rows at ``base0`` and ``base1`` into ``hrows[0]``, ``hrows[1]``.
 
@@ -240,7 +240,7 @@ def _area_hpass(flat, base0, base1, cn, dwp, xstart, xsi, xal, hrows):  # pragma
                 h1[d * cn + c] = u
 
 
-@numba.njit(cache=True)
+@njit
 def _area_starts(di, dsize):  # pragma: no cover - numba
     """Start of each destination's run in the (destination-sorted) area table, plus the end."""
     start = np.zeros(dsize + 1, dtype=np.int64)
@@ -251,7 +251,7 @@ def _area_starts(di, dsize):  # pragma: no cover - numba
     return start
 
 
-@numba.njit(cache=True)
+@njit
 def _resize_area_kernel(src, dst, scale_x, scale_y):  # pragma: no cover - numba
     """:func:`_resize_area_flat` of a (H, W, C) uint8 array (copied first if not C-contiguous)."""
     sh, sw, cn = src.shape
@@ -262,7 +262,7 @@ def _resize_area_kernel(src, dst, scale_x, scale_y):  # pragma: no cover - numba
 _ROUND_MAGIC = np.float32(2.0**23)
 
 
-@numba.njit(cache=True)
+@njit
 def _emit_area_row(out, acc, orow, cn):  # pragma: no cover - numba
     """cvRound (half to even) and saturate one row of sums into ``out`` (W, C); ``orow`` is scratch.
 
@@ -285,7 +285,7 @@ def _emit_area_row(out, acc, orow, cn):  # pragma: no cover - numba
                 out[x, c] = orow[x * cn + c]
 
 
-@numba.njit(cache=True)
+@njit
 def _resize_area_many(base, tops, lefts, sizes, scales, todo, out):  # pragma: no cover - numba
     """:func:`_resize_area_kernel` of the crops ``base[top:top+h, left:left+w]`` marked in ``todo``."""
     bh, bw, cn = base.shape

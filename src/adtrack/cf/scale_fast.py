@@ -12,10 +12,10 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
-import numba
 import numpy as np
 
 from ..features.fhog import fhog_stack
+from ..jit import njit
 from .matmul import matmul
 from .resize_cv24 import resize_cv24_crop, resize_cv24_many
 from .sampling import _resize_area_many, area_scales, crop, mex_resize
@@ -157,7 +157,7 @@ class FastScaleSteps(PlainScaleSteps):
         _scale_blend_kernel(f.sf_num, f.sf_den, half, f.ysf, np.float32(1 - lr), np.float32(lr))
 
 
-@numba.njit(cache=True, nogil=True)
+@njit
 def _scale_num_kernel(sf_num, xsf, out):  # pragma: no cover - numba
     # out[s] = sum_d sf_num[d, s] xsf[d, s] for the xsf.shape[1] first columns, summed in d order
     n_d, n_s = xsf.shape
@@ -168,7 +168,7 @@ def _scale_num_kernel(sf_num, xsf, out):  # pragma: no cover - numba
             out[s] += sf_num[d, s] * xsf[d, s]
 
 
-@numba.njit(cache=True, nogil=True)
+@njit
 def _scale_blend_kernel(sf_num, sf_den, half, ysf, a, b):  # pragma: no cover - numba
     # sf_num = a sf_num + b ysf conj(xsf); sf_den = a sf_den + b sum_d |xsf|^2, in place, from the
     # half spectrum of the real sample: xsf[:, s] = half[:, s], or conj(half[:, n - s]) past the half

@@ -16,10 +16,10 @@ import threading
 from importlib import resources
 from pathlib import Path
 
-import numba
 import numpy as np
 
 from ..errors import BadFrameError, MissingResourceError
+from ..jit import njit
 
 __all__ = [
     "CN_TABLE_NPY_SHA256", "CN_TABLE_SHAPE", "PACKAGED_CN_TABLE", "colornames_feature", "load_cn_table",
@@ -104,7 +104,7 @@ def load_cn_table(path: str | os.PathLike[str] | None = None) -> np.ndarray:
     return _remember(str(found.resolve()), lambda: _read_table(found))
 
 
-@numba.njit(cache=True, nogil=True)
+@njit
 def _cn_cells_kernel(rgb, table, cell):
     """Table rows of index R//8 + 32*(G//8) + 1024*(B//8), cell-averaged exactly like ``cell_average``.
 

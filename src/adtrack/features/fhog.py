@@ -20,10 +20,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from ..errors import BadFrameError
+from ..jit import njit
 from . import sse_approx
 
 __all__ = [
@@ -70,7 +70,7 @@ def _acos_table() -> np.ndarray:
 _ACOS_TABLE = _acos_table()
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit
 def _orientation_bins(acost, n_hist):  # pragma: no cover - numba
     """gradHist's nearest orientation bin (0 past the last, as its wrap-around) of every orientation
     gradientMag can produce: ``acost[i]`` (first half) and ``acost[i] + pi`` (Gy < 0, second half),
@@ -122,7 +122,7 @@ def fhog_num_channels(n_orients: int = 9) -> int:
     return 3 * n_orients + 4
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit
 def _best_of_three_gradients(planar, bm2, bgx, bgy):
     """:func:`_best_channel_gradients` of a 3-channel image, one pass per row."""
     _, h, w = planar.shape
@@ -168,7 +168,7 @@ def _best_of_three_gradients(planar, bm2, bgx, bgy):
                     by[x] = gyv
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit
 def _best_channel_gradients(planar, bm2, bgx, bgy):
     """Per pixel, the (Gx, Gy) of the channel with the largest Gx^2 + Gy^2 (first one on ties).
 
@@ -207,7 +207,7 @@ def _best_channel_gradients(planar, bm2, bgx, bgy):
                     by[x] = gyv
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit
 def _grad_mag(obins, approx, bm2, bgx, bgy, mag, ori, rows, irow, s_inv2):
     """gradientMag from the best channel's squared norm and gradients (H, W) of
     :func:`_best_channel_gradients` and the per-pixel inputs of :func:`_grad_hist`, row-major (H, W):
@@ -255,7 +255,7 @@ def _grad_mag(obins, approx, bm2, bgx, bgy, mag, ori, rows, irow, s_inv2):
             orow[x] = obins[np.uint32(irow[x])]
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit
 def _grad_hist(mag, ori, hist, h, w, bin_size, n_orients):
     """Histograms with softBin = -1 (nearest orientation, bilinear space); flat index o*nb + x*hb + y.
     ``mag`` and ``ori`` (H, W) are the weights and orientation bins of :func:`_grad_mag`; pixels are
@@ -356,7 +356,7 @@ def _grad_hist(mag, ori, hist, h, w, bin_size, n_orients):
             hist[b + xx * hb + hb - 1] *= _EIGHT_SEVENTHS
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit
 def _norm_matrix(r2, n_orients, hb, wb, bin_size):
     """Inverse 2x2-block norms, padded by one cell (same statement order as hogNormMatrix)."""
     hb1 = hb + 1
@@ -402,7 +402,7 @@ def _norm_matrix(r2, n_orients, hb, wb, bin_size):
     return nmat
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit
 def _normalise_windowed(out, r1, r2, nmat, hb, wb, n_orients, clip, wt):
     """hogChannels of fhog into ``out`` (3*n_orients + 4, wb, hb), every value times the window ``wt``
     (wb, hb; ones for none: ``v * 1`` is ``v``), each product taken on the float32 value, as
@@ -461,7 +461,7 @@ def _normalise_windowed(out, r1, r2, nmat, hb, wb, n_orients, clip, wt):
                 t[y] = t[y] * wr[y]
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit
 def _deinterleave(img, planar):  # pragma: no cover - numba
     """(H, W, D) -> (D, H, W) float32, one source row at a time (a pure conversion)."""
     h, w, d = img.shape
@@ -481,7 +481,7 @@ def _deinterleave(img, planar):  # pragma: no cover - numba
                 row[x] = np.float32(img[y, x, c])
 
 
-@numba.njit(cache=True)
+@njit
 def _to_planar(arr):
     h, w, d = arr.shape
     out = np.empty((d, h, w), dtype=np.float32)
@@ -489,7 +489,7 @@ def _to_planar(arr):
     return out
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit
 def _fhog_stack_kernel(stack, obins, bin_size, n_orients, clip, approx, out, window,
                        cxy=False):  # pragma: no cover - numba
     """fHOG of every (H, W, D) image of ``stack`` into ``out[i]`` ((H // bin, W // bin, 3 * n_orients

@@ -8,10 +8,10 @@ floor(W/cell).
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
 from ..errors import BadFrameError
+from ..jit import njit
 from .fhog import as_planar_float32
 
 __all__ = ["RGB2GRAY_WEIGHTS", "cell_average", "emit_cell_row", "gray_feature", "gray_planar"]
@@ -27,7 +27,7 @@ _F32_255 = np.float32(255.0)
 _F32_HALF = np.float32(0.5)
 
 
-@numba.njit(cache=True)
+@njit
 def emit_cell_row(out, k, ch, colsum, prev, cur, cell, wb):
     """Integral row ``(k+1)*cell`` from the running column sums, then the block sums of cell row k."""
     acc = np.float32(0.0)
@@ -43,7 +43,7 @@ def emit_cell_row(out, k, ch, colsum, prev, cur, cell, wb):
         prev[x] = cur[x]
 
 
-@numba.njit(cache=True)
+@njit
 def _cell_average_kernel(vals, cell):
     """(C, H, W) float32 -> (H//cell, W//cell, C) cell means via a float32 integral image."""
     d, h, w = vals.shape
@@ -66,7 +66,7 @@ def _cell_average_kernel(vals, cell):
     return out
 
 
-@numba.njit(cache=True)
+@njit
 def _gray_kernel(planar, weights):
     """(C, H, W) float32 in 0..255 -> (1, H, W) float32 ``rgb2gray(x/255) - 0.5`` (or ``x/255 - 0.5``)."""
     d, h, w = planar.shape

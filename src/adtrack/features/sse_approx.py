@@ -43,6 +43,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from ..errors import ConfigError
+from ..jit import njit
 from ..paths import cache_dir
 
 __all__ = [
@@ -96,7 +97,7 @@ RSQRT_TABLE: np.ndarray = _rsqrt_table()
 RCP_TABLE: np.ndarray = _rcp_table()
 
 
-@numba.njit(cache=True, inline="always")
+@njit(inline="always")
 def _rsqrt_bits(b, table):  # pragma: no cover - numba
     e = (b >> np.uint32(23)) & np.uint32(0xFF)
     m = b & np.uint32(0x7FFFFF)
@@ -113,7 +114,7 @@ def _rsqrt_bits(b, table):  # pragma: no cover - numba
     return (((np.uint32(380) - e) >> np.uint32(1)) << np.uint32(23)) | (table[idx] << np.uint32(11))
 
 
-@numba.njit(cache=True, inline="always")
+@njit(inline="always")
 def _rcp_bits(b, table):  # pragma: no cover - numba
     e = (b >> np.uint32(23)) & np.uint32(0xFF)
     m = b & np.uint32(0x7FFFFF)
@@ -127,7 +128,7 @@ def _rcp_bits(b, table):  # pragma: no cover - numba
     return sign | ((np.uint32(253) - e) << np.uint32(23)) | (table[m >> np.uint32(12)] << np.uint32(11))
 
 
-@numba.njit(cache=True, nogil=True)
+@njit
 def rsqrt_into(src, dst):  # pragma: no cover - numba
     """The model of ``rsqrtps`` on a float32 1-D array into ``dst`` (may be ``src``)."""
     s = src.view(np.uint32)
@@ -136,7 +137,7 @@ def rsqrt_into(src, dst):  # pragma: no cover - numba
         d[i] = _rsqrt_bits(s[i], RSQRT_TABLE)
 
 
-@numba.njit(cache=True, nogil=True)
+@njit
 def rcp_into(src, dst):  # pragma: no cover - numba
     """The model of ``rcpps`` on a float32 1-D array into ``dst`` (may be ``src``)."""
     s = src.view(np.uint32)
@@ -221,7 +222,7 @@ if HARDWARE_AVAILABLE:
     _hw_rsqrt4 = _x86_packed_intrinsic("llvm.x86.sse.rsqrt.ps")
     _hw_rcp4 = _x86_packed_intrinsic("llvm.x86.sse.rcp.ps")
 
-    @numba.njit(cache=True, nogil=True)
+    @njit
     def hardware_rsqrt_into(src, dst):  # pragma: no cover - numba
         """``rsqrtps`` of the running CPU on a float32 1-D array into ``dst``."""
         n = src.size
@@ -231,7 +232,7 @@ if HARDWARE_AVAILABLE:
         for i in range(n4, n):
             dst[i] = _hw_rsqrt1(src[i])
 
-    @numba.njit(cache=True, nogil=True)
+    @njit
     def hardware_rcp_into(src, dst):  # pragma: no cover - numba
         """``rcpps`` of the running CPU on a float32 1-D array into ``dst``."""
         n = src.size

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-import numba
 import numpy as np
 
 from ..cf.dual_admm import train_dual
@@ -21,6 +20,7 @@ from ..cf.fourier import rfft2
 from ..cf.matmul import cmatmul, matmul_batched
 from ..cf.sampling import extract_patch
 from ..enhancement import sse
+from ..jit import njit
 from ..mask import target_aware_cells
 from ..rounding import matlab_round
 from .adtrack_plain import PlainSteps
@@ -129,7 +129,7 @@ def _fusable(a: np.ndarray | None, b: np.ndarray | None) -> bool:
             and a.ndim == 3 and a.shape == b.shape and a.flags.c_contiguous and b.flags.c_contiguous)
 
 
-@numba.njit(cache=True, nogil=True)
+@njit
 def _response_kernel(g, x, g_m, x_m, psi, weighted, out):  # pragma: no cover - numba
     # out = sum_c conj(g) x [+ psi sum_c conj(g_m) x_m], channels summed in ascending order (no
     # fastmath: reassociating or fusing the sums would make the bits depend on the CPU)
@@ -147,7 +147,7 @@ def _response_kernel(g, x, g_m, x_m, psi, weighted, out):  # pragma: no cover - 
             out[i, j] = acc
 
 
-@numba.njit(cache=True, nogil=True)
+@njit
 def _shift_blend_kernel(model, x, model_m, x_m, ey, ex, a, b, masked):  # pragma: no cover - numba
     # model = a model + b (x .* ey[i] ex[j]) in place (shift_sample + interpolation), same for _m
     n_rows, n_cols, n_ch = x.shape

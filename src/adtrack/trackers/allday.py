@@ -29,12 +29,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from ..boxes import Box
 from ..cf.autotrack_admm import response_variation, update_ref_mu
 from ..errors import ConfigError
+from ..jit import njit
 from ..noise import noise_to_signal
 from ..registry import register
 from ..rounding import matlab_round
@@ -226,7 +226,7 @@ def denoise_frame(frame: np.ndarray, passes: int = 1) -> np.ndarray:
     return out
 
 
-@numba.njit(cache=True, nogil=True)
+@njit
 def _binomial3(src, tmp, out):  # pragma: no cover - numba
     # on (H, W * C) rows: neighbours along a row are C elements apart, so the inner loops run over
     # contiguous elements with fixed offsets (vectorised); the borders replicate the edge pixel

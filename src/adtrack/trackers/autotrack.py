@@ -28,7 +28,6 @@ import math
 from dataclasses import dataclass
 from typing import get_args
 
-import numba
 import numpy as np
 
 from ..boxes import Box
@@ -52,6 +51,7 @@ from ..cf.sampling import RESIZE_BACKENDS, ResizeBackend, extract_patch
 from ..cf.scale_filter import ScaleFilter, ScaleFilterConfig
 from ..cf.windows import trimmed_hann2d
 from ..errors import ConfigError
+from ..jit import njit
 from ..registry import register
 from ..rounding import matlab_round, matlab_round_int
 from .base import Tracker
@@ -299,7 +299,7 @@ class AutoTrack(Tracker):
         return (float(self.pos[1]) - tw / 2 - 1.0, float(self.pos[0]) - th / 2 - 1.0, tw, th)
 
 
-@numba.njit(cache=True)
+@njit
 def _shift_full(xtf, ey, ex, out):  # pragma: no cover - numba
     """``shift_sample``: ``out = (xtf .* ey[i]) .* ex[j]`` in complex64, the reference's order."""
     n_rows, n_cols, n_ch = xtf.shape

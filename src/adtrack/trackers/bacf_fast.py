@@ -13,7 +13,6 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
-import numba
 import numpy as np
 
 from ..cf import admm
@@ -22,6 +21,7 @@ from ..cf.newton import Peak, resp_newton
 from ..cf.resize_cv24 import resize_cv24_many
 from ..cf.sampling import extract_patch
 from ..features.fhog import fhog_num_channels, fhog_stack
+from ..jit import njit
 from ..rounding import matlab_round_int
 
 if TYPE_CHECKING:
@@ -114,7 +114,7 @@ class FastSteps:
                                workspace=t._admm_ws)
 
 
-@numba.njit(cache=True)
+@njit
 def _response_f(g_f, xtf):  # pragma: no cover - numba
     """``einsum('ijk,sijk->ijs', conj(g_f), xtf)``: the detection spectrum of every scale (complex64)."""
     n_s, h, w, n_c = xtf.shape
@@ -129,7 +129,7 @@ def _response_f(g_f, xtf):  # pragma: no cover - numba
     return out
 
 
-@numba.njit(cache=True)
+@njit
 def _blend_in_place(model, xf, keep, lr):  # pragma: no cover - numba
     """``model = keep * model + lr * xf`` on complex64 spectra with numpy's arithmetic for a complex64
     array times a real scalar (the scalar taken as the complex (s, 0): four products, two sums)."""
