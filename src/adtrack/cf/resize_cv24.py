@@ -91,10 +91,10 @@ def _vresize8(typingctx, h0, h1, b0, b1, out, i, o):
 @intrinsic
 def _pair_sums(typingctx, out, o, src, i, wts, j):
     """``out[o + c] = src[i + c] * wts[j + c] + src[i + 3 + c] * wts[j + 4 + c]`` for c < 4 (a 3-channel
-    pixel and the next one): one 8-lane int32 product and the sum of its halves (exact integers);
-    reads ``src[i:i + 8]``, bounds not checked."""
+    pixel and the next one): one 8-lane int32 product of the uint8 ``src`` widened and the sum of its
+    halves (exact integers); reads ``src[i:i + 8]``, bounds not checked."""
     i32 = types.Array(types.int32, 1, "C")
-    if out != i32 or src != i32 or wts != i32:
+    if out != i32 or src != types.Array(types.uint8, 1, "C") or wts != i32:
         return None
 
     def codegen(context, builder, signature, args):
@@ -105,7 +105,9 @@ def _pair_sums(typingctx, out, o, src, i, wts, j):
         at = signature.args
         o_i, i_i, j_i = (context.cast(builder, v, t, types.intp)
                          for v, t in ((o_v, at[1]), (i_v, at[3]), (j_v, at[5])))
-        v = builder.load(_lanes_ptr(context, builder, at[2], src_v, i_i, vec8), align=4)
+        v = builder.load(_lanes_ptr(context, builder, at[2], src_v, i_i, ir.VectorType(ir.IntType(8), 8)),
+                         align=1)
+        v = builder.zext(v, vec8)
         v = builder.shuffle_vector(v, v, ir.Constant(vec8, [0, 1, 2, 3, 3, 4, 5, 6]))
         w = builder.load(_lanes_ptr(context, builder, at[4], wts_v, j_i, vec8), align=4)
         p = builder.mul(v, w)
@@ -161,11 +163,11 @@ def _area_table(ssize, dsize, scale_x, area_scale):  # pragma: no cover - numba
 @njit
 def _load_row(flat, rowbase, ps, bw, cn, left, sw, buf):  # pragma: no cover - numba
     """Columns ``clamp(left + x, 0, bw - 1)``, ``x < sw``, of the source row at ``flat[rowbase]`` into
-    ``buf[:sw * cn]``, converted to ``buf``'s dtype (replicate padding, as
-    :func:`~adtrack.cf.sampling.crop_indices`).
+    the uint8 ``buf[:sw * cn]`` (replicate padding, as :func:`~adtrack.cf.sampling.crop_indices`; one
+    buffer dtype for every caller, so that this compiles once).
 
     Pixel ``x`` of the row is ``flat[rowbase + x * ps : ... + cn]``; the in-frame run is one stride-1
-    copy when pixels are packed (``ps == cn``), so the conversion vectorises.
+    copy when pixels are packed (``ps == cn``), so it vectorises.
     """
     x0 = min(max(-left, 0), sw)  # columns left of the frame
     x1 = max(min(bw - left, sw), x0)  # end of the in-frame columns
@@ -607,7 +609,7 @@ def _area_fast_kernel(flat, rs, ps, bh, bw, cn, top, left, sw, out, dh, dw, isca
     first = np.empty(width, dtype=np.int64)
     for x in range(width):
         first[x] = (x // cn) * iscale_x * cn + x % cn
-    s = np.empty(sw * cn, dtype=np.int32)
+    s = np.empty(sw * cn, dtype=np.uint8)
     total = np.empty(width, dtype=np.int32)
     for dy in range(dh):
         total[:] = 0
@@ -660,7 +662,7 @@ def _linear_coeffs(ssize, dsize, scale, inv_scale, area_mode, clamp):  # pragma:
 
 @njit
 def _linear_elements(xofs, a0, a1, xmax, cn):  # pragma: no cover - numba
-    """Per output element: offsets of the two source values in the int32 row and their weights. Past
+    """Per output element: offsets of the two source values in the row and their weights. Past
     ``xmax`` 2.4.2 takes ``S[xofs] * 2048``, here the same integer as ``S * 2048 + S * 0``."""
     dw = xofs.size
     width = dw * cn
@@ -700,7 +702,7 @@ def _linear_pixels(i0, w0, w1, cn):  # pragma: no cover - numba
 
 @njit
 def _hresize_row(s, i0, i1, w0, w1, out):  # pragma: no cover - numba
-    """``HResizeLinear<uchar, int, short>``: exact integer sums of one int32 source row."""
+    """``HResizeLinear<uchar, int, short>``: exact integer sums of one uint8 source row."""
     for x in range(i0.size):
         out[x] = s[i0[x]] * w0[x] + s[i1[x]] * w1[x]
 
@@ -752,7 +754,7 @@ def _linear_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, are
     offs, lanes = _linear_pixels(i0, w0, w1, cn)
     yofs, b0, b1, _ = _linear_coeffs(sh, dh, 1.0 / inv_y, inv_y, area_mode, np.bool_(False))
     width = dw * cn
-    s = np.zeros(sw * cn + 8, dtype=np.int32)  # slack for the 8-lane loads
+    s = np.zeros(sw * cn + 8, dtype=np.uint8)  # slack for the 8-lane loads
     row0 = np.zeros(width + 1, dtype=np.int32)  # the sums of source rows have0 and have1
     row1 = np.zeros(width + 1, dtype=np.int32)
     have0 = -1
