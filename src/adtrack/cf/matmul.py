@@ -204,7 +204,10 @@ def _tiled(a_re, a_im, b, out):  # pragma: no cover - numba
     if n16 < n:
         # the last columns as C-contiguous copies, so that _accumulate and _swap_to have one
         # signature (a strided view is a second specialization: ~1.5 s more to compile cold)
-        edge = np.ascontiguousarray(b[:, n16:])
+        edge = np.empty((kn, n - n16), dtype=b.dtype)
+        for k in range(kn):
+            for c in range(n - n16):
+                edge[k, c] = b[k, n16 + c]
         swapped = np.empty_like(edge)
         if two:
             _swap_to(edge, swapped)

@@ -459,7 +459,9 @@ def _value_tables(start, alpha, d_lo, d_hi):  # pragma: no cover - numba
     """``t[d - d_lo, v]`` = the run of output pixel ``d`` over a constant value ``v`` (0..255):
     ``((v w0 + v w1) + ...)`` in float32, the lane sums' operations and order."""
     t = np.empty((d_hi - d_lo, 256), dtype=np.float32)
-    fv = np.arange(256).astype(np.float32)
+    fv = np.empty(256, dtype=np.float32)
+    for v in range(256):
+        fv[v] = np.float32(v)
     for d in range(d_lo, d_hi):
         k0, k1 = start[d], start[d + 1]
         row = t[d - d_lo]
@@ -539,7 +541,9 @@ def _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, scale
     carry = np.zeros(_LANES, dtype=np.float32)
     dst_row = np.zeros(_LANES, dtype=np.int64)
     starts = np.zeros(_LANES, dtype=np.int64)
-    copies = np.arange(_LANES) * stride + col_off  # the rows' first column the lane sums read
+    copies = np.empty(_LANES, dtype=np.int64)  # the rows' first column the lane sums read
+    for t in range(_LANES):
+        copies[t] = t * stride + col_off
     direct = ps == cn and left >= 0 and left + sw <= bw  # the crop's rows are stride-1 runs of the source
     scale_y_f = np.float32(sh) / np.float32(dh)
     zero = np.float32(0.0)
@@ -557,8 +561,9 @@ def _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, scale
         if reuse:
             pass  # a block of padding rows again: ``sums`` already holds them (the cost stays bounded
             # by the rows inside the frame however far the crop reaches past it)
-        elif direct and starts.max() + left * cn + stride <= flat.size:
-            starts += left * cn
+        elif direct and starts[_LANES - 1] + left * cn + stride <= flat.size:  # the largest start
+            for t in range(_LANES):
+                starts[t] += left * cn
             _transpose_rows_u8(flat, starts, cols, stride // 64)
         else:
             for t in range(n_rows):  # the columns the sums read only

@@ -515,6 +515,11 @@ def _fhog_stack_kernel(stack, obins, bin_size, n_orients, clip, approx, out, win
     r1 = np.empty(2 * nbo, f32)
     r2 = np.empty(nbo, f32)
     chans = np.empty((n_out, wb, hb), f32)
+    wt = np.empty((wb, hb), f32)  # the window in the histograms' order (ones for none: v * 1 is v)
+    if not cxy:
+        for x in range(wb):
+            for y in range(hb):
+                wt[x, y] = _ONE if window.size == 0 else window[y, x]
     s = np.float32(bin_size)
     for i in range(n):
         _deinterleave(stack[i], planar)
@@ -532,7 +537,6 @@ def _fhog_stack_kernel(stack, obins, bin_size, n_orients, clip, approx, out, win
         if cxy:
             _normalise_windowed(res, r1, r2, nmat, hb, wb, n_orients, clip, window)
             continue
-        wt = np.ones((wb, hb), dtype=np.float32) if window.size == 0 else np.ascontiguousarray(window.T)
         _normalise_windowed(chans, r1, r2, nmat, hb, wb, n_orients, clip, wt)
         # x outer: the reads chans[:, x, y] walk along cached lines (y outer took a new line per read)
         for x in range(wb):
