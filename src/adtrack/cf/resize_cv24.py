@@ -429,18 +429,22 @@ def _lane_table(start, si, alpha, d_lo, d_hi, cn):  # pragma: no cover - numba
     k_max = 1
     for d in range(dw):
         k_max = max(k_max, start[d + 1] - start[d])
-    count = np.zeros(k_max + 1, dtype=np.int64)
+    # integer arrays zeroed by a fill: np.zeros would compile once more for every dtype
+    count = np.empty(k_max + 1, dtype=np.int64)
+    count[:] = 0
     for d in range(d_lo, d_hi):
         count[start[d + 1] - start[d]] += cn
-    first = np.zeros(k_max + 1, dtype=np.int64)
-    base = np.zeros(k_max + 1, dtype=np.int64)
+    first = np.empty(k_max + 1, dtype=np.int64)
+    base = np.empty(k_max + 1, dtype=np.int64)
+    first[0] = base[0] = 0
     for n in range(1, k_max + 1):
         first[n] = first[n - 1] + count[n - 1]
         base[n] = base[n - 1] + count[n - 1] * (n - 1)
     dest = np.empty(dw * cn, dtype=np.int32)
     offs = np.empty(start[dw] * cn, dtype=np.int32)
     wts = np.empty(start[dw] * cn, dtype=np.float32)
-    fill = np.zeros(k_max + 1, dtype=np.int64)
+    fill = np.empty(k_max + 1, dtype=np.int64)
+    fill[:] = 0
     for d in range(d_lo, d_hi):
         k0 = start[d]
         n = start[d + 1] - k0
@@ -528,7 +532,8 @@ def _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, scale
     n_groups = ((c_hi - c_lo) * cn + 63) // 64
     stride = (sw * cn + 63) // 64 * 64
     # (the 64-byte groups from an unaligned first column read and write up to 63 bytes further)
-    rows = np.zeros(_LANES * stride + 64, dtype=np.uint8)
+    rows = np.empty(_LANES * stride + 64, dtype=np.uint8)  # fills, not np.zeros/ones (see _lane_table)
+    rows[:] = 0
     cols = np.empty(_LANES * (stride + 64), dtype=np.uint8)
     n_tiles = (width + 15) // 16
     wpad = 16 * n_tiles
@@ -536,11 +541,15 @@ def _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, scale
     acc = np.zeros(wpad, dtype=np.float32)
     n_full = width // 16
     tail = np.empty(16 * _LANES, dtype=np.uint8)  # the last elements of the output rows, if width % 16
-    emits = np.zeros(_LANES, dtype=np.int64)
-    mul = np.ones(_LANES, dtype=np.float32)
+    emits = np.empty(_LANES, dtype=np.int64)
+    mul = np.empty(_LANES, dtype=np.float32)
     carry = np.zeros(_LANES, dtype=np.float32)
-    dst_row = np.zeros(_LANES, dtype=np.int64)
-    starts = np.zeros(_LANES, dtype=np.int64)
+    dst_row = np.empty(_LANES, dtype=np.int64)
+    starts = np.empty(_LANES, dtype=np.int64)
+    emits[:] = 0
+    mul[:] = 1
+    dst_row[:] = 0
+    starts[:] = 0
     copies = np.empty(_LANES, dtype=np.int64)  # the rows' first column the lane sums read
     for t in range(_LANES):
         copies[t] = t * stride + col_off
@@ -759,9 +768,12 @@ def _linear_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, are
     offs, lanes = _linear_pixels(i0, w0, w1, cn)
     yofs, b0, b1, _ = _linear_coeffs(sh, dh, 1.0 / inv_y, inv_y, area_mode, np.bool_(False))
     width = dw * cn
-    s = np.zeros(sw * cn + 8, dtype=np.uint8)  # slack for the 8-lane loads
-    row0 = np.zeros(width + 1, dtype=np.int32)  # the sums of source rows have0 and have1
-    row1 = np.zeros(width + 1, dtype=np.int32)
+    s = np.empty(sw * cn + 8, dtype=np.uint8)  # slack for the 8-lane loads
+    row0 = np.empty(width + 1, dtype=np.int32)  # the sums of source rows have0 and have1
+    row1 = np.empty(width + 1, dtype=np.int32)
+    s[:] = 0  # fills, not np.zeros (see _lane_table)
+    row0[:] = 0
+    row1[:] = 0
     have0 = -1
     have1 = -1
     for dy in range(dh):
