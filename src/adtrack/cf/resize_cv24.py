@@ -843,9 +843,10 @@ def _resize_one(flat: np.ndarray, rs: int, ps: int, bh: int, bw: int, cn: int, t
                 h: int, w: int, out: np.ndarray, area: bool) -> None:
     """:func:`_resize_many` of one crop into the C-contiguous ``out`` ((dh, dw[, cn]) uint8)."""
     dh, dw = out.shape[0], out.shape[1]
-    _resize_many(flat, rs, ps, bh, bw, cn, np.array([top], np.int64), np.array([left], np.int64),
-                 np.array([[h, w]], np.int64), np.array([area]), np.ones(1, np.bool_),
-                 out.reshape(1, dh, dw, cn))
+    box = np.array([top, left, h, w], np.int64)  # two small arrays viewed as the five
+    flags = np.array([area, True])
+    _resize_many(flat, rs, ps, bh, bw, cn, box[0:1], box[1:2], box[2:4].reshape(1, 2), flags[0:1],
+                 flags[1:2], out.reshape(1, dh, dw, cn))
 
 
 def _flat_source(img: np.ndarray) -> tuple[np.ndarray, int, int]:
