@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from .errors import BadFrameError
 from .illumination import DEFAULT_DELTA, LUMA_WEIGHTS
+from .jit import njit
 
 _WR, _WG, _WB = (w / 255.0 for w in LUMA_WEIGHTS)
 
@@ -31,7 +31,7 @@ def _check_patch(patch: np.ndarray) -> np.ndarray:
 _LUMA = np.array(LUMA_WEIGHTS, np.float32) / np.float32(255.0)
 
 
-@numba.njit(cache=True, nogil=True)
+@njit
 def _luminance(img, weights, out):  # pragma: no cover - compiled
     # (r w0 + g w1) + b w2 in float32, the order of numpy's three passes, in one pass
     flat = img.reshape(-1)
@@ -42,7 +42,7 @@ def _luminance(img, weights, out):  # pragma: no cover - compiled
         lum[p] = r * w0 + g * w1 + b * w2
 
 
-@numba.njit(cache=True, nogil=True)
+@njit
 def _apply_gain(img, lum, lg, out):  # pragma: no cover - compiled
     # per pixel gain = lg / lum (0 where lum == 0), then per channel gain * channel + 0.5 truncated and
     # saturated: MATLAB's im2uint8 of gain * (channel / 255), the x 255 cancelled; on flat rows, float32

@@ -24,7 +24,6 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-import numba
 import numpy as np
 from llvmlite import ir
 from numba import types
@@ -32,6 +31,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from ..errors import BadFrameError
+from ..jit import njit
 
 _COEF_BITS = 11
 _COEF_SCALE = 1 << _COEF_BITS
@@ -91,10 +91,10 @@ def _vresize8(typingctx, h0, h1, b0, b1, out, i, o):
 @intrinsic
 def _pair_sums(typingctx, out, o, src, i, wts, j):
     """``out[o + c] = src[i + c] * wts[j + c] + src[i + 3 + c] * wts[j + 4 + c]`` for c < 4 (a 3-channel
-    pixel and the next one): one 8-lane int32 product and the sum of its halves (exact integers);
-    reads ``src[i:i + 8]``, bounds not checked."""
+    pixel and the next one): one 8-lane int32 product of the uint8 ``src`` widened and the sum of its
+    halves (exact integers); reads ``src[i:i + 8]``, bounds not checked."""
     i32 = types.Array(types.int32, 1, "C")
-    if out != i32 or src != i32 or wts != i32:
+    if out != i32 or src != types.Array(types.uint8, 1, "C") or wts != i32:
         return None
 
     def codegen(context, builder, signature, args):
@@ -105,7 +105,9 @@ def _pair_sums(typingctx, out, o, src, i, wts, j):
         at = signature.args
         o_i, i_i, j_i = (context.cast(builder, v, t, types.intp)
                          for v, t in ((o_v, at[1]), (i_v, at[3]), (j_v, at[5])))
-        v = builder.load(_lanes_ptr(context, builder, at[2], src_v, i_i, vec8), align=4)
+        v = builder.load(_lanes_ptr(context, builder, at[2], src_v, i_i, ir.VectorType(ir.IntType(8), 8)),
+                         align=1)
+        v = builder.zext(v, vec8)
         v = builder.shuffle_vector(v, v, ir.Constant(vec8, [0, 1, 2, 3, 3, 4, 5, 6]))
         w = builder.load(_lanes_ptr(context, builder, at[4], wts_v, j_i, vec8), align=4)
         p = builder.mul(v, w)
@@ -117,7 +119,7 @@ def _pair_sums(typingctx, out, o, src, i, wts, j):
     return types.void(out, o, src, i, wts, j), codegen
 
 
-@numba.njit(cache=True)
+@njit
 def _round_u8(v):  # pragma: no cover - numba
     """``saturate_cast<uchar>(float)``: cvRound (half to even) then clamp to [0, 255].
 
@@ -128,7 +130,7 @@ def _round_u8(v):  # pragma: no cover - numba
     return np.uint8(np.int32((v + _ROUND_MAGIC) - _ROUND_MAGIC))
 
 
-@numba.njit(cache=True)
+@njit
 def _area_table(ssize, dsize, scale_x, area_scale):  # pragma: no cover - numba
     """2.4.2's ``DecimateAlpha`` table, grouped by destination: start of each destination's run
     (plus the end), source pixel and float32 weight (which already holds the whole cell area)."""
@@ -158,14 +160,14 @@ def _area_table(ssize, dsize, scale_x, area_scale):  # pragma: no cover - numba
     return start, si, alpha
 
 
-@numba.njit(cache=True)
+@njit
 def _load_row(flat, rowbase, ps, bw, cn, left, sw, buf):  # pragma: no cover - numba
     """Columns ``clamp(left + x, 0, bw - 1)``, ``x < sw``, of the source row at ``flat[rowbase]`` into
-    ``buf[:sw * cn]``, converted to ``buf``'s dtype (replicate padding, as
-    :func:`~adtrack.cf.sampling.crop_indices`).
+    the uint8 ``buf[:sw * cn]`` (replicate padding, as :func:`~adtrack.cf.sampling.crop_indices`; one
+    buffer dtype for every caller, so that this compiles once).
 
     Pixel ``x`` of the row is ``flat[rowbase + x * ps : ... + cn]``; the in-frame run is one stride-1
-    copy when pixels are packed (``ps == cn``), so the conversion vectorises.
+    copy when pixels are packed (``ps == cn``), so it vectorises.
     """
     x0 = min(max(-left, 0), sw)  # columns left of the frame
     x1 = max(min(bw - left, sw), x0)  # end of the in-frame columns
@@ -196,7 +198,7 @@ def _load_row(flat, rowbase, ps, bw, cn, left, sw, buf):  # pragma: no cover - n
         _repeat_pixel(buf, x1, sw, cn)
 
 
-@numba.njit(cache=True, inline="always")
+@njit(inline="always")
 def _repeat_pixel(buf, x_from, x_to, cn):  # pragma: no cover - numba
     """Pixels ``x_from + 1 .. x_to - 1`` of ``buf`` (``cn`` elements each) = pixel ``x_from``: doubling
     block copies (long contiguous runs the compiler vectorises) instead of a per-pixel loop."""
@@ -416,7 +418,7 @@ def _lane_vsteps(typingctx, sums, acc, n_tiles, n_full, n_rows, emit, mul, carry
     return types.void(sums, acc, n_tiles, n_full, n_rows, emit, mul, carry, dst_row, out, tail), codegen
 
 
-@numba.njit(cache=True)
+@njit
 def _lane_table(start, si, alpha, d_lo, d_hi, cn):  # pragma: no cover - numba
     """The area table per output element (pixel times channel) of the pixels ``d_lo <= d < d_hi``,
     elements grouped by the length of their run (so that no padding terms are added): group ``n``
@@ -427,18 +429,22 @@ def _lane_table(start, si, alpha, d_lo, d_hi, cn):  # pragma: no cover - numba
     k_max = 1
     for d in range(dw):
         k_max = max(k_max, start[d + 1] - start[d])
-    count = np.zeros(k_max + 1, dtype=np.int64)
+    # integer arrays zeroed by a fill: np.zeros would compile once more for every dtype
+    count = np.empty(k_max + 1, dtype=np.int64)
+    count[:] = 0
     for d in range(d_lo, d_hi):
         count[start[d + 1] - start[d]] += cn
-    first = np.zeros(k_max + 1, dtype=np.int64)
-    base = np.zeros(k_max + 1, dtype=np.int64)
+    first = np.empty(k_max + 1, dtype=np.int64)
+    base = np.empty(k_max + 1, dtype=np.int64)
+    first[0] = base[0] = 0
     for n in range(1, k_max + 1):
         first[n] = first[n - 1] + count[n - 1]
         base[n] = base[n - 1] + count[n - 1] * (n - 1)
     dest = np.empty(dw * cn, dtype=np.int32)
     offs = np.empty(start[dw] * cn, dtype=np.int32)
     wts = np.empty(start[dw] * cn, dtype=np.float32)
-    fill = np.zeros(k_max + 1, dtype=np.int64)
+    fill = np.empty(k_max + 1, dtype=np.int64)
+    fill[:] = 0
     for d in range(d_lo, d_hi):
         k0 = start[d]
         n = start[d + 1] - k0
@@ -452,12 +458,14 @@ def _lane_table(start, si, alpha, d_lo, d_hi, cn):  # pragma: no cover - numba
     return offs, wts, dest, base, first, count
 
 
-@numba.njit(cache=True)
+@njit
 def _value_tables(start, alpha, d_lo, d_hi):  # pragma: no cover - numba
     """``t[d - d_lo, v]`` = the run of output pixel ``d`` over a constant value ``v`` (0..255):
     ``((v w0 + v w1) + ...)`` in float32, the lane sums' operations and order."""
     t = np.empty((d_hi - d_lo, 256), dtype=np.float32)
-    fv = np.arange(256).astype(np.float32)
+    fv = np.empty(256, dtype=np.float32)
+    for v in range(256):
+        fv[v] = np.float32(v)
     for d in range(d_lo, d_hi):
         k0, k1 = start[d], start[d + 1]
         row = t[d - d_lo]
@@ -471,7 +479,7 @@ def _value_tables(start, alpha, d_lo, d_hi):  # pragma: no cover - numba
     return t
 
 
-@numba.njit(cache=True, inline="always")
+@njit(inline="always")
 def _table_sums(table, i, d, col, cols, cn, sums):  # pragma: no cover - numba
     # the lanes' sums of output pixel d from row i of its value table, indexed by each lane's byte of
     # the padding column ``col`` (element-major ``cols``)
@@ -483,7 +491,7 @@ def _table_sums(table, i, d, col, cols, cn, sums):  # pragma: no cover - numba
             sums[dst + r] = row[cols[src + r]]
 
 
-@numba.njit(cache=True)
+@njit
 def _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, scale_x, scale_y
                  ):  # pragma: no cover - numba
     """2.4.2 ``resizeArea_<uchar, float>``: one pass over the source rows, float32 sums.
@@ -517,14 +525,15 @@ def _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, scale
         c_lo = min(c_lo, x0 - 1)  # a left padding column: its bytes are the tables' index
     if pad_hi:
         c_hi = max(c_hi, x1 + 1)
-    t_lo = _value_tables(start, alpha, 0, pad_lo)
+    t_lo = _value_tables(start, alpha, np.int64(0), pad_lo)  # not a literal 0: one signature
     t_hi = _value_tables(start, alpha, dw - pad_hi, dw)
     col_off = c_lo * cn
     n_cols = (c_hi - c_lo) * cn
     n_groups = ((c_hi - c_lo) * cn + 63) // 64
     stride = (sw * cn + 63) // 64 * 64
     # (the 64-byte groups from an unaligned first column read and write up to 63 bytes further)
-    rows = np.zeros(_LANES * stride + 64, dtype=np.uint8)
+    rows = np.empty(_LANES * stride + 64, dtype=np.uint8)  # fills, not np.zeros/ones (see _lane_table)
+    rows[:] = 0
     cols = np.empty(_LANES * (stride + 64), dtype=np.uint8)
     n_tiles = (width + 15) // 16
     wpad = 16 * n_tiles
@@ -532,12 +541,18 @@ def _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, scale
     acc = np.zeros(wpad, dtype=np.float32)
     n_full = width // 16
     tail = np.empty(16 * _LANES, dtype=np.uint8)  # the last elements of the output rows, if width % 16
-    emits = np.zeros(_LANES, dtype=np.int64)
-    mul = np.ones(_LANES, dtype=np.float32)
+    emits = np.empty(_LANES, dtype=np.int64)
+    mul = np.empty(_LANES, dtype=np.float32)
     carry = np.zeros(_LANES, dtype=np.float32)
-    dst_row = np.zeros(_LANES, dtype=np.int64)
-    starts = np.zeros(_LANES, dtype=np.int64)
-    copies = np.arange(_LANES) * stride + col_off  # the rows' first column the lane sums read
+    dst_row = np.empty(_LANES, dtype=np.int64)
+    starts = np.empty(_LANES, dtype=np.int64)
+    emits[:] = 0
+    mul[:] = 1
+    dst_row[:] = 0
+    starts[:] = 0
+    copies = np.empty(_LANES, dtype=np.int64)  # the rows' first column the lane sums read
+    for t in range(_LANES):
+        copies[t] = t * stride + col_off
     direct = ps == cn and left >= 0 and left + sw <= bw  # the crop's rows are stride-1 runs of the source
     scale_y_f = np.float32(sh) / np.float32(dh)
     zero = np.float32(0.0)
@@ -555,8 +570,9 @@ def _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, scale
         if reuse:
             pass  # a block of padding rows again: ``sums`` already holds them (the cost stays bounded
             # by the rows inside the frame however far the crop reaches past it)
-        elif direct and starts.max() + left * cn + stride <= flat.size:
-            starts += left * cn
+        elif direct and starts[_LANES - 1] + left * cn + stride <= flat.size:  # the largest start
+            for t in range(_LANES):
+                starts[t] += left * cn
             _transpose_rows_u8(flat, starts, cols, stride // 64)
         else:
             for t in range(n_rows):  # the columns the sums read only
@@ -598,7 +614,7 @@ def _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, scale
         sy += n_rows
 
 
-@numba.njit(cache=True)
+@njit
 def _area_fast_kernel(flat, rs, ps, bh, bw, cn, top, left, sw, out, dh, dw, iscale_x, iscale_y
                       ):  # pragma: no cover - numba
     """2.4.2 ``resizeAreaFast_<uchar, int>`` (integer factors): integer block sums times float 1/area."""
@@ -607,7 +623,7 @@ def _area_fast_kernel(flat, rs, ps, bh, bw, cn, top, left, sw, out, dh, dw, isca
     first = np.empty(width, dtype=np.int64)
     for x in range(width):
         first[x] = (x // cn) * iscale_x * cn + x % cn
-    s = np.empty(sw * cn, dtype=np.int32)
+    s = np.empty(sw * cn, dtype=np.uint8)
     total = np.empty(width, dtype=np.int32)
     for dy in range(dh):
         total[:] = 0
@@ -625,7 +641,7 @@ def _area_fast_kernel(flat, rs, ps, bh, bw, cn, top, left, sw, out, dh, dw, isca
             dst[x] = _round_u8(np.float32(total[x]) * scale)
 
 
-@numba.njit(cache=True)
+@njit
 def _linear_coeffs(ssize, dsize, scale, inv_scale, area_mode, clamp):  # pragma: no cover - numba
     """Source index and 11-bit weights per output index (``resize``'s ``xofs``/``ialpha`` or
     ``yofs``/``ibeta``), and the first index with no right neighbour. ``clamp`` applies the border
@@ -658,9 +674,9 @@ def _linear_coeffs(ssize, dsize, scale, inv_scale, area_mode, clamp):  # pragma:
     return ofs, w0, w1, limit
 
 
-@numba.njit(cache=True)
+@njit
 def _linear_elements(xofs, a0, a1, xmax, cn):  # pragma: no cover - numba
-    """Per output element: offsets of the two source values in the int32 row and their weights. Past
+    """Per output element: offsets of the two source values in the row and their weights. Past
     ``xmax`` 2.4.2 takes ``S[xofs] * 2048``, here the same integer as ``S * 2048 + S * 0``."""
     dw = xofs.size
     width = dw * cn
@@ -683,7 +699,7 @@ def _linear_elements(xofs, a0, a1, xmax, cn):  # pragma: no cover - numba
     return i0, i1, w0, w1
 
 
-@numba.njit(cache=True)
+@njit
 def _linear_pixels(i0, w0, w1, cn):  # pragma: no cover - numba
     """For 3-channel rows: each output pixel's first source offset and its 8 lane weights (w0 for the
     pixel's channels and the 4th lane, w1 for the next source pixel's)."""
@@ -698,14 +714,14 @@ def _linear_pixels(i0, w0, w1, cn):  # pragma: no cover - numba
     return offs, lanes
 
 
-@numba.njit(cache=True)
+@njit
 def _hresize_row(s, i0, i1, w0, w1, out):  # pragma: no cover - numba
-    """``HResizeLinear<uchar, int, short>``: exact integer sums of one int32 source row."""
+    """``HResizeLinear<uchar, int, short>``: exact integer sums of one uint8 source row."""
     for x in range(i0.size):
         out[x] = s[i0[x]] * w0[x] + s[i1[x]] * w1[x]
 
 
-@numba.njit(cache=True)
+@njit
 def _hresize_row3(s, offs, lanes, out):  # pragma: no cover - numba
     """:func:`_hresize_row` of a 3-channel row, a pixel per 8-lane op (:func:`_pair_sums`; ``s`` with 7
     elements of slack, ``out`` with 1; past ``xmax`` the second pixel has weight 0)."""
@@ -713,7 +729,7 @@ def _hresize_row3(s, offs, lanes, out):  # pragma: no cover - numba
         _pair_sums(out, 3 * d, s, offs[d], lanes, 8 * d)
 
 
-@numba.njit(cache=True)
+@njit
 def _vresize_row(h0, h1, b0, b1, out, o):  # pragma: no cover - numba
     """``VResizeLinear`` with 2.4.2's ``VResizeLinearVec_32s8u``: the SSE2 approximation (``mulhi`` of
     rows shifted right by 4) for 16-wide and then 4-wide blocks, the exact scalar rounding for the rest.
@@ -740,20 +756,24 @@ def _vresize_row(h0, h1, b0, b1, out, o):  # pragma: no cover - numba
         dst[i] = np.uint8(min(max(v, 0), 255))
 
 
-@numba.njit(cache=True)
+@njit
 def _linear_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, area_mode
                    ):  # pragma: no cover - numba
     """2.4.2 ``resizeGeneric_`` with the uint8 bilinear (or area-mode bilinear) coefficients."""
     inv_x = dw / sw  # cv::resize's inv_scale and scale = 1 / inv_scale, both kept as it computes them
     inv_y = dh / sh
-    xofs, a0, a1, xmax = _linear_coeffs(sw, dw, 1.0 / inv_x, inv_x, area_mode, True)
+    # np.bool_: a run-time flag, one compiled signature for both axes (literals compile one each)
+    xofs, a0, a1, xmax = _linear_coeffs(sw, dw, 1.0 / inv_x, inv_x, area_mode, np.bool_(True))
     i0, i1, w0, w1 = _linear_elements(xofs, a0, a1, xmax, cn)
     offs, lanes = _linear_pixels(i0, w0, w1, cn)
-    yofs, b0, b1, _ = _linear_coeffs(sh, dh, 1.0 / inv_y, inv_y, area_mode, False)
+    yofs, b0, b1, _ = _linear_coeffs(sh, dh, 1.0 / inv_y, inv_y, area_mode, np.bool_(False))
     width = dw * cn
-    s = np.zeros(sw * cn + 8, dtype=np.int32)  # slack for the 8-lane loads
-    row0 = np.zeros(width + 1, dtype=np.int32)  # the sums of source rows have0 and have1
-    row1 = np.zeros(width + 1, dtype=np.int32)
+    s = np.empty(sw * cn + 8, dtype=np.uint8)  # slack for the 8-lane loads
+    row0 = np.empty(width + 1, dtype=np.int32)  # the sums of source rows have0 and have1
+    row1 = np.empty(width + 1, dtype=np.int32)
+    s[:] = 0  # fills, not np.zeros (see _lane_table)
+    row0[:] = 0
+    row1[:] = 0
     have0 = -1
     have1 = -1
     for dy in range(dh):
@@ -785,40 +805,48 @@ def _linear_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, are
         _vresize_row(row0[:width], row1[:width], b0[dy], b1[dy], out, dy * width)
 
 
-@numba.njit(cache=True)
-def _resize_crop(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, area):  # pragma: no cover - numba
-    """2.4.2 ``cv::resize`` of the (sh, sw) crop at (top, left) of the (bh, bw, cn) source into the flat
-    (dh, dw, cn) ``out``. Source element (y, x, c) is ``flat[y * rs + x * ps + c]``; crop rows and
-    columns outside the source are clamped to it (replicate padding). An unchanged size is a copy,
-    as every 2.4.2 path gives then."""
-    if sh == dh and sw == dw:
-        width = dw * cn
-        for sy in range(sh):
-            row = min(max(top + sy, 0), bh - 1)
-            _load_row(flat, row * rs, ps, bw, cn, left, sw, out[sy * width:(sy + 1) * width])
-        return
-    scale_x = 1.0 / (dw / sw)
-    scale_y = 1.0 / (dh / sh)
-    if area and scale_x >= 1 and scale_y >= 1:
-        ix = int(np.rint(scale_x))
-        iy = int(np.rint(scale_y))
-        if abs(scale_x - ix) < _DBL_EPS and abs(scale_y - iy) < _DBL_EPS:
-            _area_fast_kernel(flat, rs, ps, bh, bw, cn, top, left, sw, out, dh, dw, ix, iy)
-        else:
-            _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, scale_x, scale_y)
-    else:
-        _linear_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, out, dh, dw, area)
-
-
-@numba.njit(cache=True)
+@njit
 def _resize_many(flat, rs, ps, bh, bw, cn, tops, lefts, sizes, area, todo, out):  # pragma: no cover - numba
-    """:func:`_resize_crop` of the crops marked in ``todo`` into ``out[i]`` ((n, dh, dw, cn) uint8,
-    C-contiguous)."""
+    """2.4.2 ``cv::resize`` of the crops marked in ``todo`` into ``out[i]`` ((n, dh, dw, cn) uint8,
+    C-contiguous): crop ``i`` is the ``sizes[i]`` rows and columns at (``tops[i]``, ``lefts[i]``) of
+    the (bh, bw, cn) source, resized with INTER_AREA if ``area[i]`` else INTER_LINEAR. Source element
+    (y, x, c) is ``flat[y * rs + x * ps + c]``; crop rows and columns outside the source are clamped
+    to it (replicate padding). An unchanged size is a copy, as every 2.4.2 path gives then. The one
+    compiled entry point of the module (single crops are runs of one): each entry point would
+    optimise and generate the machine code of all the kernels below again."""
     dh, dw = out.shape[1], out.shape[2]
+    width = dw * cn
     for i in range(out.shape[0]):
-        if todo[i]:
-            _resize_crop(flat, rs, ps, bh, bw, cn, tops[i], lefts[i], sizes[i, 0], sizes[i, 1],
-                         out[i].reshape(-1), dh, dw, area[i])
+        if not todo[i]:
+            continue
+        top, left, sh, sw = tops[i], lefts[i], sizes[i, 0], sizes[i, 1]
+        dst = out[i].reshape(-1)
+        if sh == dh and sw == dw:
+            for sy in range(sh):
+                row = min(max(top + sy, 0), bh - 1)
+                _load_row(flat, row * rs, ps, bw, cn, left, sw, dst[sy * width:(sy + 1) * width])
+            continue
+        scale_x = 1.0 / (dw / sw)
+        scale_y = 1.0 / (dh / sh)
+        if area[i] and scale_x >= 1 and scale_y >= 1:
+            ix = int(np.rint(scale_x))
+            iy = int(np.rint(scale_y))
+            if abs(scale_x - ix) < _DBL_EPS and abs(scale_y - iy) < _DBL_EPS:
+                _area_fast_kernel(flat, rs, ps, bh, bw, cn, top, left, sw, dst, dh, dw, ix, iy)
+            else:
+                _area_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, dst, dh, dw, scale_x, scale_y)
+        else:
+            _linear_kernel(flat, rs, ps, bh, bw, cn, top, left, sh, sw, dst, dh, dw, area[i])
+
+
+def _resize_one(flat: np.ndarray, rs: int, ps: int, bh: int, bw: int, cn: int, top: int, left: int,
+                h: int, w: int, out: np.ndarray, area: bool) -> None:
+    """:func:`_resize_many` of one crop into the C-contiguous ``out`` ((dh, dw[, cn]) uint8)."""
+    dh, dw = out.shape[0], out.shape[1]
+    box = np.array([top, left, h, w], np.int64)  # two small arrays viewed as the five
+    flags = np.array([area, True])
+    _resize_many(flat, rs, ps, bh, bw, cn, box[0:1], box[1:2], box[2:4].reshape(1, 2), flags[0:1],
+                 flags[1:2], out.reshape(1, dh, dw, cn))
 
 
 def _flat_source(img: np.ndarray) -> tuple[np.ndarray, int, int]:
@@ -862,7 +890,7 @@ def resize_cv24(src: np.ndarray, out_size_hw: Sequence[int], area: bool, out: np
         raise BadFrameError(f"resize_cv24 out must be C-contiguous uint8 {shape}, got {out.dtype} "
                             f"{out.shape}")
     flat, rs, ps = _flat_source(img)
-    _resize_crop(flat, rs, ps, sh, sw, cn, 0, 0, sh, sw, out.reshape(-1), dh, dw, area)
+    _resize_one(flat, rs, ps, sh, sw, cn, 0, 0, sh, sw, out, bool(area))
     return out
 
 
@@ -889,8 +917,8 @@ def resize_cv24_crop(base: np.ndarray, top: int, left: int, size_hw: Sequence[in
         raise BadFrameError(f"resize_cv24_crop out must be C-contiguous uint8 {shape}, got {out.dtype} "
                             f"{out.shape}")
     flat, rs, ps = _flat_source(base)
-    _resize_crop(flat, rs, ps, base.shape[0], base.shape[1], base.shape[2], int(top), int(left), h, w,
-                 out.reshape(-1), dh, dw, bool(area))
+    _resize_one(flat, rs, ps, base.shape[0], base.shape[1], base.shape[2], int(top), int(left), h, w,
+                out, bool(area))
     return out
 
 

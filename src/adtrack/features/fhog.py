@@ -20,10 +20,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from ..errors import BadFrameError
+from ..jit import njit
 from . import sse_approx
 
 __all__ = [
@@ -70,7 +70,7 @@ def _acos_table() -> np.ndarray:
 _ACOS_TABLE = _acos_table()
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit
 def _orientation_bins(acost, n_hist):  # pragma: no cover - numba
     """gradHist's nearest orientation bin (0 past the last, as its wrap-around) of every orientation
     gradientMag can produce: ``acost[i]`` (first half) and ``acost[i] + pi`` (Gy < 0, second half),
@@ -122,7 +122,7 @@ def fhog_num_channels(n_orients: int = 9) -> int:
     return 3 * n_orients + 4
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit
 def _best_of_three_gradients(planar, bm2, bgx, bgy):
     """:func:`_best_channel_gradients` of a 3-channel image, one pass per row."""
     _, h, w = planar.shape
@@ -168,18 +168,16 @@ def _best_of_three_gradients(planar, bm2, bgx, bgy):
                     by[x] = gyv
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit
 def _best_channel_gradients(planar, bm2, bgx, bgy):
     """Per pixel, the (Gx, Gy) of the channel with the largest Gx^2 + Gy^2 (first one on ties).
 
     Central differences halved, one-sided (not halved) at the borders, as gradientMex ``grad1``.
     The interior loop is branch-free so that LLVM vectorises it; colour images take all three
-    channels per pixel in registers (the same comparisons in the same channel order).
+    channels per pixel in registers (the same comparisons in the same channel order), in
+    :func:`_best_of_three_gradients`, which the fHOG kernel calls for them instead.
     """
     d, h, w = planar.shape
-    if d == 3:
-        _best_of_three_gradients(planar, bm2, bgx, bgy)
-        return
     for y in range(h):
         yp = max(y - 1, 0)
         yn = min(y + 1, h - 1)
@@ -209,14 +207,14 @@ def _best_channel_gradients(planar, bm2, bgx, bgy):
                     by[x] = gyv
 
 
-@numba.njit(cache=True, error_model="numpy")
-def _grad_mag(planar, obins, approx, bm2, bgx, bgy, mag, ori, rows, irow, s_inv2):
-    """gradientMag of a (C, H, W) image and the per-pixel inputs of :func:`_grad_hist`, row-major
-    (H, W): ``mag`` = magnitude * ``s_inv2``, ``ori`` = nearest orientation bin of the full
-    orientation in [0, 2pi) (``obins``, :func:`_orientation_bins`). ``bm2``, ``bgx``, ``bgy`` (H, W)
-    and ``rows`` (2, W) are float32 scratch, ``irow`` (W,) int32."""
-    d, h, w = planar.shape
-    _best_channel_gradients(planar, bm2, bgx, bgy)
+@njit
+def _grad_mag(obins, approx, bm2, bgx, bgy, mag, ori, rows, irow, s_inv2):
+    """gradientMag from the best channel's squared norm and gradients (H, W) of
+    :func:`_best_channel_gradients` and the per-pixel inputs of :func:`_grad_hist`, row-major (H, W):
+    ``mag`` = magnitude * ``s_inv2``, ``ori`` = nearest orientation bin of the full orientation in
+    [0, 2pi) (``obins``, :func:`_orientation_bins`). ``rows`` (2, W) is float32 scratch, ``irow``
+    (W,) int32."""
+    h, w = bm2.shape
     inv = rows[0]
     magrow = rows[1]
     sign = np.uint32(0x80000000)
@@ -257,7 +255,7 @@ def _grad_mag(planar, obins, approx, bm2, bgx, bgy, mag, ori, rows, irow, s_inv2
             orow[x] = obins[np.uint32(irow[x])]
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit
 def _grad_hist(mag, ori, hist, h, w, bin_size, n_orients):
     """Histograms with softBin = -1 (nearest orientation, bilinear space); flat index o*nb + x*hb + y.
     ``mag`` and ``ori`` (H, W) are the weights and orientation bins of :func:`_grad_mag`; pixels are
@@ -358,7 +356,7 @@ def _grad_hist(mag, ori, hist, h, w, bin_size, n_orients):
             hist[b + xx * hb + hb - 1] *= _EIGHT_SEVENTHS
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit
 def _norm_matrix(r2, n_orients, hb, wb, bin_size):
     """Inverse 2x2-block norms, padded by one cell (same statement order as hogNormMatrix)."""
     hb1 = hb + 1
@@ -404,7 +402,7 @@ def _norm_matrix(r2, n_orients, hb, wb, bin_size):
     return nmat
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit
 def _normalise_windowed(out, r1, r2, nmat, hb, wb, n_orients, clip, wt):
     """hogChannels of fhog into ``out`` (3*n_orients + 4, wb, hb), every value times the window ``wt``
     (wb, hb; ones for none: ``v * 1`` is ``v``), each product taken on the float32 value, as
@@ -463,60 +461,7 @@ def _normalise_windowed(out, r1, r2, nmat, hb, wb, n_orients, clip, wt):
                 t[y] = t[y] * wr[y]
 
 
-@numba.njit(cache=True, error_model="numpy")
-def _fhog_into(planar, obins, bin_size, n_orients, clip, approx, res, sc, window,
-               cxy=False):  # pragma: no cover - numba
-    """fHOG of a (C, H, W) float32 image into ``res`` (H // bin, W // bin, 3 * n_orients + 4), with the
-    scratch of :func:`_fhog_scratch`; multiplied by the float32 ``window`` (H // bin, W // bin) unless
-    it is empty. With ``cxy``, ``res`` is (3 * n_orients + 4, W // bin, H // bin) (the histograms' own
-    order: no transpose) and ``window`` the (W // bin, H // bin) transposed window, never empty."""
-    bm2, bgx, bgy, mag, ori, rows, irow, r1, r2, out = sc
-    d, h, w = planar.shape
-    hb = h // bin_size
-    wb = w // bin_size
-    nbo = hb * wb * n_orients
-    s = np.float32(bin_size)
-    _grad_mag(planar, obins, approx, bm2, bgx, bgy, mag, ori, rows, irow, _ONE / s / s)
-    r1[:] = _ZERO
-    _grad_hist(mag, ori, r1, h, w, bin_size, n_orients * 2)
-    for i in range(nbo):
-        r2[i] = r1[i] + r1[i + nbo]
-    nmat = _norm_matrix(r2, n_orients, hb, wb, bin_size)
-    if cxy:
-        _normalise_windowed(res, r1, r2, nmat, hb, wb, n_orients, clip, window)
-        return
-    wt = np.ones((wb, hb), dtype=np.float32) if window.size == 0 else np.ascontiguousarray(window.T)
-    _normalise_windowed(out, r1, r2, nmat, hb, wb, n_orients, clip, wt)
-    n_out = 3 * n_orients + 4
-    # x outer: the reads out[:, x, y] walk along cached lines (y outer took a new line per read)
-    for x in range(wb):
-        for y in range(hb):
-            dst = res[y, x]
-            for ch in range(n_out):
-                dst[ch] = out[ch, x, y]
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _fhog_scratch(h, w, bin_size, n_orients):  # pragma: no cover - numba
-    hb = h // bin_size
-    wb = w // bin_size
-    f32 = np.float32
-    return (np.empty((h, w), f32), np.empty((h, w), f32), np.empty((h, w), f32), np.empty((h, w), f32),
-            np.empty((h, w), np.int32), np.empty((2, w), f32), np.empty(w, np.int32),
-            np.empty(2 * n_orients * hb * wb, f32),
-            np.empty(n_orients * hb * wb, f32), np.empty((3 * n_orients + 4, wb, hb), f32))
-
-
-@numba.njit(cache=True, error_model="numpy")
-def _fhog_kernel(planar, obins, bin_size, n_orients, clip, approx):  # pragma: no cover - numba
-    d, h, w = planar.shape
-    res = np.empty((h // bin_size, w // bin_size, 3 * n_orients + 4), dtype=np.float32)
-    sc = _fhog_scratch(h, w, bin_size, n_orients)
-    _fhog_into(planar, obins, bin_size, n_orients, clip, approx, res, sc, np.empty((0, 0), dtype=np.float32))
-    return res
-
-
-@numba.njit(cache=True, error_model="numpy")
+@njit
 def _deinterleave(img, planar):  # pragma: no cover - numba
     """(H, W, D) -> (D, H, W) float32, one source row at a time (a pure conversion)."""
     h, w, d = img.shape
@@ -536,7 +481,7 @@ def _deinterleave(img, planar):  # pragma: no cover - numba
                 row[x] = np.float32(img[y, x, c])
 
 
-@numba.njit(cache=True)
+@njit
 def _to_planar(arr):
     h, w, d = arr.shape
     out = np.empty((d, h, w), dtype=np.float32)
@@ -544,16 +489,61 @@ def _to_planar(arr):
     return out
 
 
-@numba.njit(cache=True, error_model="numpy")
+@njit
 def _fhog_stack_kernel(stack, obins, bin_size, n_orients, clip, approx, out, window,
                        cxy=False):  # pragma: no cover - numba
-    """:func:`_fhog_kernel` of every (H, W, D) image of ``stack`` into ``out[n]`` (one planar buffer)."""
+    """fHOG of every (H, W, D) image of ``stack`` into ``out[i]`` ((H // bin, W // bin, 3 * n_orients
+    + 4)), multiplied by the float32 ``window`` (H // bin, W // bin) unless it is empty. With ``cxy``,
+    ``out[i]`` is (3 * n_orients + 4, W // bin, H // bin) (the histograms' own order: no transpose) and
+    ``window`` the (W // bin, H // bin) transposed window, never empty. The stages are called from
+    here, one level deep: numba optimises and generates the machine code of a callee once more for
+    every level above it."""
     n, h, w, d = stack.shape
-    planar = np.empty((d, h, w), dtype=np.float32)
-    sc = _fhog_scratch(h, w, bin_size, n_orients)
+    hb = h // bin_size
+    wb = w // bin_size
+    nbo = hb * wb * n_orients
+    n_out = 3 * n_orients + 4
+    f32 = np.float32
+    planar = np.empty((d, h, w), f32)
+    bm2 = np.empty((h, w), f32)  # the best channel's squared norm and gradients
+    bgx = np.empty((h, w), f32)
+    bgy = np.empty((h, w), f32)
+    mag = np.empty((h, w), f32)
+    ori = np.empty((h, w), np.int32)
+    rows = np.empty((2, w), f32)
+    irow = np.empty(w, np.int32)
+    r1 = np.empty(2 * nbo, f32)
+    r2 = np.empty(nbo, f32)
+    chans = np.empty((n_out, wb, hb), f32)
+    wt = np.empty((wb, hb), f32)  # the window in the histograms' order (ones for none: v * 1 is v)
+    if not cxy:
+        for x in range(wb):
+            for y in range(hb):
+                wt[x, y] = _ONE if window.size == 0 else window[y, x]
+    s = np.float32(bin_size)
     for i in range(n):
         _deinterleave(stack[i], planar)
-        _fhog_into(planar, obins, bin_size, n_orients, clip, approx, out[i], sc, window, cxy)
+        if d == 3:
+            _best_of_three_gradients(planar, bm2, bgx, bgy)
+        else:
+            _best_channel_gradients(planar, bm2, bgx, bgy)
+        _grad_mag(obins, approx, bm2, bgx, bgy, mag, ori, rows, irow, _ONE / s / s)
+        r1[:] = _ZERO
+        _grad_hist(mag, ori, r1, h, w, bin_size, n_orients * 2)
+        for k in range(nbo):
+            r2[k] = r1[k] + r1[k + nbo]
+        nmat = _norm_matrix(r2, n_orients, hb, wb, bin_size)
+        res = out[i]
+        if cxy:
+            _normalise_windowed(res, r1, r2, nmat, hb, wb, n_orients, clip, window)
+            continue
+        _normalise_windowed(chans, r1, r2, nmat, hb, wb, n_orients, clip, wt)
+        # x outer: the reads chans[:, x, y] walk along cached lines (y outer took a new line per read)
+        for x in range(wb):
+            for y in range(hb):
+                dst = res[y, x]
+                for ch in range(n_out):
+                    dst[ch] = chans[ch, x, y]
 
 
 def fhog_stack(
@@ -677,5 +667,6 @@ def fhog_planar(
     hb, wb = h // cell_size, w // cell_size
     if hb == 0 or wb == 0:
         return np.zeros((hb, wb, fhog_num_channels(n_orients)), dtype=np.float32)
-    approx = _approx_code(approx_rsqrt)
-    return _fhog_kernel(planar, _bins_table(int(n_orients)), cell_size, n_orients, np.float32(clip), approx)
+    # as a stack of one channels-last image: fhog_stack's kernel, one fewer to compile
+    return fhog_stack(np.ascontiguousarray(planar.transpose(1, 2, 0))[None], cell_size, n_orients, clip,
+                      approx_rsqrt=approx_rsqrt)[0]
