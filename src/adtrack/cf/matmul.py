@@ -185,8 +185,8 @@ def _tile(two, rows, a_re, a_im, b, out, i, j):  # pragma: no cover - numba
 @njit
 def _tiled(a_re, a_im, b, out):  # pragma: no cover - numba
     """:func:`_accumulate` of C-contiguous float32 operands (``a_im`` empty: real products; else ``b``
-    holds (re, im) pairs) by register tiles, the last < 16 columns by the loop version (the same
-    operations per element, so the choice never changes a bit)."""
+    holds (re, im) pairs) by register tiles, the last < 16 columns by tiles on a zero-padded copy
+    (the same operations per element as the loop version, so the choice never changes a bit)."""
     m, kn = a_re.shape
     n = b.shape[1]
     two = a_im.size > 0
@@ -202,19 +202,18 @@ def _tiled(a_re, a_im, b, out):  # pragma: no cover - numba
         for j in range(0, n16, _TILE_COLS):
             _tile(two, rows, a_re, a_im, b, out, i, j)
     if n16 < n:
-        # the last columns as C-contiguous copies, so that _accumulate and _swap_to have one
-        # signature (a strided view is a second specialization: ~1.5 s more to compile cold)
-        edge = np.empty((kn, n - n16), dtype=b.dtype)
+        # the last columns by one more column of tiles on a zero-padded copy (its extra lanes are
+        # dropped): the same operations per element as the loop version, in vector registers
+        rest = n - n16
+        edge = np.zeros((kn, _TILE_COLS), dtype=b.dtype)
         for k in range(kn):
-            for c in range(n - n16):
+            for c in range(rest):
                 edge[k, c] = b[k, n16 + c]
-        swapped = np.empty_like(edge)
-        if two:
-            _swap_to(edge, swapped)
-        res = np.empty((m, n - n16), dtype=out.dtype)
-        _accumulate(a_re, a_im, edge, swapped, res)
+        res = np.empty((m, _TILE_COLS), dtype=out.dtype)
+        for i in range(0, m, _TILE_ROWS):
+            _tile(two, min(_TILE_ROWS, m - i), a_re, a_im, edge, res, i, 0)
         for r in range(m):
-            for c in range(n - n16):
+            for c in range(rest):
                 out[r, n16 + c] = res[r, c]
 
 
