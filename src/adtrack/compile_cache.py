@@ -140,9 +140,9 @@ def precompile(tracker_names: list[str]) -> None:
     n = min(_workers(), 4)
     parts = _parts(tracker_names, n)
     names = ",".join(tracker_names)
+    quiet = {"stdin": subprocess.DEVNULL, "stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
     children = [subprocess.Popen([sys.executable, "-m", "adtrack.compile_cache", "--part", f"{i}/{n}", names],
-                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-                for i in range(1, n) if parts[i]]
+                                 **quiet) for i in range(1, n) if parts[i]]
     try:
         _compile(parts[0])
     finally:
