@@ -8,7 +8,6 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from .. import compile_cache
 from ..boxes import Box, clip_box_to_frame
 from ..errors import BadFrameError
 from ..frames import as_rgb_uint8
@@ -33,6 +32,8 @@ class Tracker(ABC):
         """Start tracking the target in ``box`` (x, y, w, h; 0-based) on ``frame``."""
         rgb = as_rgb_uint8(frame)
         clipped = clip_box_to_frame(box, rgb.shape)
+        from .. import compile_cache  # here: `python -m adtrack.compile_cache` must import it first
+
         compile_cache.ensure_compiled(self.name)  # on a new machine: its kernels, on every core
         self._frame_shape = rgb.shape[:2]
         self._init(rgb, clipped)
