@@ -13,7 +13,7 @@ import pytest
 from adtrack import compile_cache
 from adtrack.features import fhog
 
-NOTICE = "adtrack: compiling the trackers' kernels for this machine (once; about half a minute)..."
+NOTICE = "adtrack: compiling the trackers' kernels for this machine on all cores (once; 10 to 30 s)..."
 
 
 def test_cache_is_seen_once_kernels_ran() -> None:

@@ -48,7 +48,7 @@ def kernels_cached() -> bool:
     return any(root.is_dir() and next(root.rglob(_PROBE), None) is not None for root in _cache_roots())
 
 
-NOTICE = "adtrack: compiling the trackers' kernels for this machine (once; about half a minute)..."
+NOTICE = "adtrack: compiling the trackers' kernels for this machine on all cores (once; 10 to 30 s)..."
 
 
 def note_if_compiling(tracker_names: list[str]) -> None:
