@@ -4,6 +4,8 @@ For a patch with luminance Lw (0..1), log-average Lwaver = exp(mean(log(0.001 + 
 Lwmax, the global adaptation factor is Lg = log(Lw/Lwaver + 1) / log(Lwmax/Lwaver + 1) and each colour
 channel is multiplied by Lg/Lw (0 where Lw == 0). The illumination change ``delta`` = L(enhanced) - L(input)
 = Lg - Lw drives the target-aware mask (:mod:`adtrack.mask`). Statistics are the patch's own.
+
+:func:`altm` adds Ahn et al.'s second, local stage (AllDay's ``enhancer="altm"``, beyond the paper).
 """
 
 from __future__ import annotations
