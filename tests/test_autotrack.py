@@ -177,6 +177,18 @@ def _admm_reference(xf, yf, g_pre, w, mu0, ref_mu, iterations=4, lam=1.0, eps=1.
     return g
 
 
+def _toy_label_and_window(rng: np.random.Generator, frame: int) -> tuple[np.ndarray, np.ndarray]:
+    """A 12x10 Gaussian label's spectrum and the regularisation window of a 4x3 target; frame 3
+    also draws the target's weights (an adapted window)."""
+    y = np.exp(-0.5 * (np.minimum(np.arange(12), 12 - np.arange(12))[:, None] ** 2
+                       + np.minimum(np.arange(10), 10 - np.arange(10))[None, :] ** 2) / 1.5**2)
+    yf = np.fft.fft2(y).astype(np.complex64)
+    w, rows, cols = init_reg_window((12, 10), (4, 3))
+    if frame == 3:
+        w[rows, cols] = rng.random((4, 3)) * 0.5
+    return yf, w
+
+
 @pytest.mark.parametrize("frame, mu_norm", [(1, "element"), (2, "element"), (3, "element"), (3, "spectral")])
 def test_admm_is_the_reference_loop(frame: int, mu_norm: str) -> None:
     rng = np.random.default_rng(frame)
@@ -184,12 +196,7 @@ def test_admm_is_the_reference_loop(frame: int, mu_norm: str) -> None:
     x = rng.normal(size=shape).astype(np.float32)
     xf = np.fft.fft2(x, axes=(0, 1)).astype(np.complex64)
     xf[6] *= np.complex64(np.exp(0.3j))  # the Fourier shift's non-Hermitian Nyquist row
-    y = np.exp(-0.5 * (np.minimum(np.arange(12), 12 - np.arange(12))[:, None] ** 2
-                       + np.minimum(np.arange(10), 10 - np.arange(10))[None, :] ** 2) / 1.5**2)
-    yf = np.fft.fft2(y).astype(np.complex64)
-    w, rows, cols = init_reg_window((12, 10), (4, 3))
-    if frame == 3:
-        w[rows, cols] = rng.random((4, 3)) * 0.5
+    yf, w = _toy_label_and_window(rng, frame)
     noise = rng.normal(scale=0.02, size=shape) + 1j * rng.normal(scale=0.02, size=shape)
     g_pre = (np.zeros(shape) if frame == 1 else noise).astype(np.complex64)
     mu0 = 0.0 if frame == 1 else 13.0
@@ -229,12 +236,7 @@ def test_half_spectrum_admm_agrees_with_the_full_one(frame: int) -> None:
     rng = np.random.default_rng(10 + frame)
     shape = (12, 10, 5)
     xf = np.fft.fft2(rng.normal(size=shape), axes=(0, 1)).astype(np.complex64)
-    y = np.exp(-0.5 * (np.minimum(np.arange(12), 12 - np.arange(12))[:, None] ** 2
-                       + np.minimum(np.arange(10), 10 - np.arange(10))[None, :] ** 2) / 1.5**2)
-    yf = np.fft.fft2(y).astype(np.complex64)
-    w, rows, cols = init_reg_window((12, 10), (4, 3))
-    if frame == 3:
-        w[rows, cols] = rng.random((4, 3)) * 0.5
+    yf, w = _toy_label_and_window(rng, frame)
     g_pre = np.fft.fft2(rng.normal(scale=0.02, size=shape) * (frame > 1), axes=(0, 1)).astype(np.complex64)
     mu0 = 0.0 if frame == 1 else 13.0
     ref_mu = np.float32(11.5) if frame == 3 else None
