@@ -54,6 +54,21 @@ def test_day_mode_returns_input_but_still_delta() -> None:
     assert enhanced.mean() > patch.mean()
 
 
+def test_day_mode_delta_in_a_region_has_the_bits_of_the_whole_map() -> None:
+    rng = np.random.default_rng(3)
+    patch = rng.integers(0, 256, (40, 36, 3), dtype=np.uint8)
+    region = (slice(9, 27), slice(4, 30))
+    out, delta = sse(patch, enhance=False, region=region)
+    _, whole = sse(patch, enhance=False)
+    assert out is patch or np.array_equal(out, patch)
+    assert delta[region].tobytes() == whole[region].tobytes()
+    outside = delta.copy()
+    outside[region] = 0
+    assert not outside.any()
+    enhanced, night_delta = sse(patch, region=region)  # night: the whole map, as without a region
+    assert night_delta.tobytes() == whole.tobytes() and np.array_equal(enhanced, sse(patch)[0])
+
+
 @pytest.mark.parametrize("value", [0, 255])
 def test_black_and_saturated_patches_are_finite(value: int) -> None:
     patch = np.full((5, 5, 3), value, np.uint8)

@@ -5,7 +5,14 @@ from __future__ import annotations
 import numpy as np
 
 from adtrack.enhancement import sse
-from adtrack.mask import centre_region, mask_to_cells, target_aware_mask, target_box
+from adtrack.mask import (
+    centre_region,
+    mask_region,
+    mask_to_cells,
+    target_aware_cells,
+    target_aware_mask,
+    target_box,
+)
 
 
 def test_regions_follow_matlab_indexing() -> None:
@@ -58,3 +65,17 @@ def test_mask_to_cells_is_block_mean() -> None:
     cells = mask_to_cells(mask, (40, 40))
     assert cells.shape == (40, 40)
     assert cells[0, 0] == 0.5 and cells.sum() == 0.5
+
+
+def test_the_mask_reads_delta_only_in_mask_region() -> None:
+    delta = np.random.default_rng(4).normal(size=(160, 160)).astype(np.float32)
+    for target_hw, ratio in (((40, 20), 0.75), ((30, 52), 0.76), ((20, 20), 1.4), ((400, 9), 0.75)):
+        rows, cols = mask_region(delta.shape, target_hw, ratio)
+        for inner in (centre_region(delta.shape, target_hw, ratio), target_box(delta.shape, target_hw)):
+            assert rows.start <= inner[0].start and inner[0].stop <= rows.stop
+            assert cols.start <= inner[1].start and inner[1].stop <= cols.stop
+        blanked = np.full_like(delta, np.nan)  # any read outside the region would show
+        blanked[rows, cols] = delta[rows, cols]
+        for mask_of in (lambda d: target_aware_mask(d, target_hw, ratio),  # noqa: B023
+                        lambda d: target_aware_cells(d, target_hw, ratio, 1.0, (40, 40))):  # noqa: B023
+            assert mask_of(blanked).tobytes() == mask_of(delta).tobytes()

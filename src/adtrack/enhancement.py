@@ -63,8 +63,9 @@ def _apply_gain(img, lum, lg, out):  # pragma: no cover - compiled
             dst[3 * p + c] = np.uint8(255) if x >= top else np.uint8(x)
 
 
-def _global_adaptation(arr: np.ndarray, log_delta: float) -> tuple[np.ndarray, np.ndarray]:
-    """Lw and Lg (float32 HxW) of a checked uint8 patch."""
+def _global_adaptation(arr: np.ndarray, log_delta: float, region: tuple[slice, slice] | None = None
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """Lw and Lg (float32 HxW) of a checked uint8 patch; with ``region``, Lg there only (0 elsewhere)."""
     # elementwise products and sums (BLAS would pick a CPU-dependent kernel), logs in float64 rounded
     # once to float32 (numpy's float32 log and log1p take other code paths on AVX-512, AVX2 and ARM)
     lum = np.empty(arr.shape[:2], np.float32)
@@ -73,23 +74,33 @@ def _global_adaptation(arr: np.ndarray, log_delta: float) -> tuple[np.ndarray, n
     lum64 = lum.astype(np.float64)
     lw_aver = math.exp(float(np.log(lum64 + log_delta).mean()))
     denom = math.log(lw_max / lw_aver + 1.0)
-    if denom > 0.0:
-        lg = (np.log1p(lum64 * (1.0 / lw_aver)) * (1.0 / denom)).astype(np.float32)
-    else:  # all-black patch: nothing to adapt
-        lg = np.zeros_like(lum)
+    if denom <= 0.0:  # all-black patch: nothing to adapt
+        return lum, np.zeros_like(lum)
+    if region is None:
+        return lum, (np.log1p(lum64 * (1.0 / lw_aver)) * (1.0 / denom)).astype(np.float32)
+    lg = np.zeros_like(lum)  # elementwise: the values in the region are those of the whole map
+    lg[region] = np.log1p(lum64[region] * (1.0 / lw_aver)) * (1.0 / denom)
     return lum, lg
 
 
 def sse(
-    patch: np.ndarray, enhance: bool = True, log_delta: float = DEFAULT_DELTA
+    patch: np.ndarray, enhance: bool = True, log_delta: float = DEFAULT_DELTA,
+    region: tuple[slice, slice] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Enhance a uint8 RGB patch; return (patch_out uint8 HxWx3, delta float32 HxW).
 
     ``patch_out`` is the enhanced patch converted as MATLAB ``im2uint8`` does (x255, round, saturate)
     when ``enhance`` is true, else the input itself (ADTrack's day mode). ``delta`` = Lg - Lw is the
     illumination change, 0 where the input luminance is 0, computed in both modes. Never NaN/inf.
+    ``region`` (rows, cols), day mode only: delta is computed there alone, 0 elsewhere (the mask reads
+    no other pixel); its values there are the same bits.
     """
     arr = _check_patch(patch)
+    if region is not None and not enhance:
+        lum, lg = _global_adaptation(arr, log_delta, region)
+        delta = np.zeros_like(lum)
+        delta[region] = lg[region] - lum[region]
+        return arr, delta
     lum, lg = _global_adaptation(arr, log_delta)
     delta = lg - lum  # Lg(0) = 0, so delta is 0 where the luminance is 0
     if not enhance:

@@ -55,6 +55,15 @@ def _band(
     return d, me - k * sig, me + k * sig
 
 
+def mask_region(
+    shape: tuple[int, int], target_hw: tuple[float, float], ratio: float
+) -> tuple[slice, slice]:
+    """The rows and columns of delta the mask reads: the centre region and the box, bounded together."""
+    (r0, c0), (r1, c1) = centre_region(shape, target_hw, ratio), target_box(shape, target_hw)
+    return (slice(min(r0.start, r1.start), max(r0.stop, r1.stop)),
+            slice(min(c0.start, c1.start), max(c0.stop, c1.stop)))
+
+
 def target_aware_mask(
     delta: np.ndarray, target_hw: tuple[float, float], ratio: float = 0.75, k: float = 1.0
 ) -> np.ndarray:

@@ -218,9 +218,11 @@ class ADTrack(Tracker):
         self._train()
         self._scale.update(frame, tuple(self._pos), self._csf)
 
-    def _enhance_patch(self, patch: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The search patch (enhanced in night mode) and its illumination change (a hook for subclasses)."""
-        return sse(patch, enhance=self._enhance)
+    def _enhance_patch(self, patch: np.ndarray, region: tuple[slice, slice] | None = None
+                       ) -> tuple[np.ndarray, np.ndarray]:
+        """The search patch (enhanced in night mode) and its illumination change (a hook for
+        subclasses); ``region``: the part of the change the caller reads (see :func:`sse`)."""
+        return sse(patch, enhance=self._enhance, region=region)
 
     def _decide_mode(self, frame: np.ndarray) -> str:
         """Illumination adaptation: "day" or "night" for the sequence (a hook for subclasses)."""

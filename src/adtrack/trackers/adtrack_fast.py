@@ -20,7 +20,7 @@ from ..cf.fourier import rfft2
 from ..cf.matmul import cmatmul, matmul_batched
 from ..cf.sampling import extract_patch
 from ..jit import njit
-from ..mask import target_aware_cells
+from ..mask import mask_region, target_aware_cells
 from ..rounding import matlab_round
 from .adtrack_plain import PlainSteps
 
@@ -51,15 +51,17 @@ class FastSteps:
         c = t.config
         crop_sz = matlab_round(t._sz * t._csf)
         patch = extract_patch(frame, tuple(center), crop_sz, t._sz.astype(int), fast=True, backend=c.resize)
+        tsz = matlab_round(t._target_sz / t._csf)
+        target_hw = (float(tsz[0]), float(tsz[1]))
         if t._use_target or t._enhance:
-            patch, delta = t._enhance_patch(patch)
+            # by day only the mask reads delta: compute it where the mask does
+            region = mask_region(patch.shape[:2], target_hw, t.params.ratio) if t._use_target else None
+            patch, delta = t._enhance_patch(patch, region)
         x = t._features(patch)  # float32, ours to overwrite
         xw = np.multiply(x, t._window, out=x)
         xf = rfft2(xw).astype(np.complex64, copy=False)
         if not t._use_target:
             return xf, None
-        tsz = matlab_round(t._target_sz / t._csf)
-        target_hw = (float(tsz[0]), float(tsz[1]))
         cells = target_aware_cells(delta, target_hw, t.params.ratio, c.mask_k, x.shape[:2])
         return xf, self.masked_rfft2(xw, cells)
 

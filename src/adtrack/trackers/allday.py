@@ -142,11 +142,12 @@ class AllDay(ADTrack):
         super()._init(image, box)
 
     # -- per frame -------------------------------------------------------------------------------
-    def _enhance_patch(self, patch: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _enhance_patch(self, patch: np.ndarray, region: tuple[slice, slice] | None = None
+                       ) -> tuple[np.ndarray, np.ndarray]:
         c = self.config
         if self._enhance and c.enhancer == "altm":
             return altm(patch, radius=int(c.altm_radius), eps=c.altm_eps)
-        return super()._enhance_patch(patch)
+        return super()._enhance_patch(patch, region)
 
     def _region(self, frame: np.ndarray, center: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The (denoised) part of ``frame`` this frame reads, and its 1-based offset (rows, cols).
