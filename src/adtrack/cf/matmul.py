@@ -239,23 +239,57 @@ def _tiled_stack(a_re, a_im, b, out):  # pragma: no cover - numba
 @njit
 def _support_chain(iy_re, iy_im, q, ix_re, ix_im, fx_re, fx_im, fy_re, fy_im, factor, a, h, b, out
                    ):  # pragma: no cover - numba
-    # the four products of support_chain on float32 (re, im) views, each exactly as cmatmul /
-    # cmatmul_batched run it; between them h = (Re(h) * factor, +0), the bits of numpy's
-    # ``h.imag = 0; h *= factor`` ((re f - 0 * 0) + i (re * 0 + 0 * f), f > 0)
+    # the four products of support_chain on float32 (re, im) views, with the bits of cmatmul /
+    # cmatmul_batched; between them h = (Re(h) * factor, +0), the bits of numpy's
+    # ``h.imag = 0; h *= factor`` ((re f - 0 * 0) + i (re * 0 + 0 * f), f > 0), kept real: the
+    # second product computes real parts only and the third takes a real h (_times_real)
     n_sr = a.shape[0]
     _tiled(iy_re, iy_im, q, a.reshape(n_sr, -1))
     for s in range(n_sr):
-        _tiled(ix_re, ix_im, a[s], h[s])
-    zero = np.float32(0.0)
-    for s in range(n_sr):
-        hs = h[s]
-        for t in range(hs.shape[0]):
-            for k in range(0, hs.shape[1], 2):
-                hs[t, k] = hs[t, k] * factor
-                hs[t, k + 1] = zero
-    for s in range(n_sr):
-        _tiled(fx_re, fx_im, h[s], b[s])
+        _real_part_scaled(ix_re, ix_im, a[s], factor, h[s])
+        _times_real(fx_re, fx_im, h[s], b[s])
     _tiled(fy_re, fy_im, b.reshape(n_sr, -1), out)
+
+
+@njit
+def _real_part_scaled(a_re, a_im, b, factor, out):  # pragma: no cover - numba
+    """``out = Re(a @ b) * factor`` (real, (M, N)) for (K, 2N) rows of (re, im) pairs: each real part
+    accumulated exactly as :func:`_accumulate` and the tiles do (``(acc + a_re b_re) + a_im (-b_im)``
+    from +0, k ascending); the imaginary parts, which the chain discards, are not computed."""
+    m, kn = a_re.shape
+    n = b.shape[1] // 2
+    zero = np.float32(0.0)
+    for t in range(m):
+        acc = out[t]
+        acc[:] = zero
+        for k in range(kn):
+            p = a_re[t, k]
+            q = a_im[t, k]
+            bk = b[k]
+            for c in range(n):
+                acc[c] = acc[c] + p * bk[2 * c] + q * (-bk[2 * c + 1])
+        for c in range(n):
+            acc[c] = acc[c] * factor
+
+
+@njit
+def _times_real(f_re, f_im, h, out):  # pragma: no cover - numba
+    """``out = f @ h`` as (re, im) pair rows, for a real (K, N) ``h``: the bits of the complex product
+    with h's imaginary parts +0, whose products only add signed zeros to sums that are never -0 (they
+    start at +0, and x + (-x) rounds to +0), so ``re = sum f_re h``, ``im = sum f_im h`` in k order."""
+    m, kn = f_re.shape
+    n = h.shape[1]
+    zero = np.float32(0.0)
+    for i in range(m):
+        row = out[i]
+        row[:] = zero
+        for k in range(kn):
+            p = f_re[i, k]
+            q = f_im[i, k]
+            hk = h[k]
+            for c in range(n):
+                row[2 * c] = row[2 * c] + p * hk[c]
+                row[2 * c + 1] = row[2 * c + 1] + q * hk[c]
 
 
 def _planes(m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -282,7 +316,7 @@ class SupportChain:
                              f"got {q.dtype} {q.shape} and {out.dtype} {out.shape}")
         iy_re, iy_im, ix_re, ix_im, fx_re, fx_im, fy_re, fy_im = self._mats
         a = np.empty((self._sr, n_wh, 2 * n_c), np.float32)
-        h = np.empty((self._sr, self._sc, 2 * n_c), np.float32)
+        h = np.empty((self._sr, self._sc, n_c), np.float32)  # real: Re(h) * factor
         b = np.empty((self._sr, n_wh, 2 * n_c), np.float32)
         _support_chain(iy_re, iy_im, q.view(np.float32).reshape(n_h, -1), ix_re, ix_im, fx_re, fx_im,
                        fy_re, fy_im, np.float32(factor), a, h, b, out.view(np.float32).reshape(n_h, -1))
