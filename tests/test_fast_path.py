@@ -161,6 +161,9 @@ def test_support_transform_one_call_equals_its_four_products(size: tuple[int, in
     # real part and scaling between them: the same bits, signed zeros included.
     rng = np.random.default_rng(8)
     q = rfft2(rng.standard_normal(size + (channels,))).astype(np.complex64)
+    if channels > 1:
+        q[..., -1] = 0  # exact zeros all along the chain: the signed zeros must agree too
+    q[0, 0, 0] = -0.0
     tr = SupportTransform(size, support)
     factor = 1.0 / 3.7
     got = tr(q, factor, out=np.empty_like(q))
