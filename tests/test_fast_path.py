@@ -66,11 +66,15 @@ def test_adtrack_fast_equals_plain(shared_sequences: Path, dataset: str, name: s
 
 def test_fhog_stack_equals_per_image() -> None:
     rng = np.random.default_rng(3)
-    for shape, cell in [((4, 37, 29, 3), 4), ((3, 30, 30, 1), 3), ((2, 9, 13, 3), 4)]:
+    # the stack's per-pixel stages run on the images side by side: every bit as one image at a time,
+    # also for images 2 or 3 pixels wide (all border columns) and a scale filter's 33 samples
+    for shape, cell in [((4, 37, 29, 3), 4), ((3, 30, 30, 1), 3), ((2, 9, 13, 3), 4), ((33, 32, 16, 3), 4),
+                        ((5, 8, 2, 3), 1), ((3, 6, 3, 1), 2), ((2, 12, 12, 2), 4)]:
         stack = rng.integers(0, 256, shape, dtype=np.uint8)
+        stack[0, :, :2] = 7  # flat borders: zero gradients, ties between channels
         expected = np.stack([fhog(img, cell_size=cell) for img in stack])
-        np.testing.assert_array_equal(fhog_stack(stack, cell), expected)
-        np.testing.assert_array_equal(fhog_stack(stack.astype(np.float32), cell), expected)
+        assert fhog_stack(stack, cell).tobytes() == expected.tobytes()
+        assert fhog_stack(stack.astype(np.float32), cell).tobytes() == expected.tobytes()
     with pytest.raises(BadFrameError):
         fhog_stack(np.zeros((2, 8, 8), np.uint8))
 

@@ -482,6 +482,49 @@ def _deinterleave(img, planar):  # pragma: no cover - numba
 
 
 @njit
+def _deinterleave_side_by_side(stack, planar):  # pragma: no cover - numba
+    """(N, H, W, D) -> (D, H, N * W) float32: image i in columns i * W .. i * W + W - 1."""
+    n, h, w, d = stack.shape
+    for i in range(n):
+        img = stack[i]
+        o = i * w
+        for c in range(d):
+            for y in range(h):
+                src = img[y]
+                dst = planar[c, y]
+                for x in range(w):
+                    dst[o + x] = np.float32(src[x, c])
+
+
+@njit
+def _image_border_gradients(planar, bm2, bgx, bgy, w):  # pragma: no cover - numba
+    """The gradients of every image's first and last column in side-by-side rows (the wide pass took
+    central differences across the images' borders there): one-sided within the image, the best
+    channel first on ties, exactly as the per-image border columns of the gradient kernels."""
+    d, h, wide = planar.shape
+    for y in range(h):
+        yp = max(y - 1, 0)
+        yn = min(y + 1, h - 1)
+        ry = _HALF if 0 < y < h - 1 else _ONE
+        bm = bm2[y]
+        bx = bgx[y]
+        by = bgy[y]
+        for o in range(0, wide, w):
+            for xl in (0, w - 1):
+                x = o + xl
+                xp = o + max(xl - 1, 0)
+                xn = o + min(xl + 1, w - 1)
+                for c in range(d):
+                    gxv = (planar[c, y, xn] - planar[c, y, xp]) * _ONE
+                    gyv = (planar[c, yn, x] - planar[c, yp, x]) * ry
+                    m2 = gxv * gxv + gyv * gyv
+                    if c == 0 or m2 > bm[x]:
+                        bm[x] = m2
+                        bx[x] = gxv
+                        by[x] = gyv
+
+
+@njit
 def _to_planar(arr):
     h, w, d = arr.shape
     out = np.empty((d, h, w), dtype=np.float32)
@@ -504,14 +547,19 @@ def _fhog_stack_kernel(stack, obins, bin_size, n_orients, clip, approx, out, win
     nbo = hb * wb * n_orients
     n_out = 3 * n_orients + 4
     f32 = np.float32
-    planar = np.empty((d, h, w), f32)
-    bm2 = np.empty((h, w), f32)  # the best channel's squared norm and gradients
-    bgx = np.empty((h, w), f32)
-    bgy = np.empty((h, w), f32)
-    mag = np.empty((h, w), f32)
-    ori = np.empty((h, w), np.int32)
-    rows = np.empty((2, w), f32)
-    irow = np.empty(w, np.int32)
+    # the per-pixel stages run once on the images side by side (rows n * w wide, which vectorise where
+    # a scale sample's 16 or 32 pixels did not), the images' border columns then redone on their own
+    wide = n * w
+    planar = np.empty((d, h, wide), f32)
+    bm2 = np.empty((h, wide), f32)  # the best channel's squared norm and gradients
+    bgx = np.empty((h, wide), f32)
+    bgy = np.empty((h, wide), f32)
+    mag = np.empty((h, wide), f32)
+    ori = np.empty((h, wide), np.int32)
+    rows = np.empty((2, wide), f32)
+    irow = np.empty(wide, np.int32)
+    mag_i = np.empty((h, w), f32) if n > 1 else mag
+    ori_i = np.empty((h, w), np.int32) if n > 1 else ori
     r1 = np.empty(2 * nbo, f32)
     r2 = np.empty(nbo, f32)
     chans = np.empty((n_out, wb, hb), f32)
@@ -521,15 +569,22 @@ def _fhog_stack_kernel(stack, obins, bin_size, n_orients, clip, approx, out, win
             for y in range(hb):
                 wt[x, y] = _ONE if window.size == 0 else window[y, x]
     s = np.float32(bin_size)
+    _deinterleave_side_by_side(stack, planar)
+    if d == 3:
+        _best_of_three_gradients(planar, bm2, bgx, bgy)
+    else:
+        _best_channel_gradients(planar, bm2, bgx, bgy)
+    if n > 1:
+        _image_border_gradients(planar, bm2, bgx, bgy, w)
+    _grad_mag(obins, approx, bm2, bgx, bgy, mag, ori, rows, irow, _ONE / s / s)
     for i in range(n):
-        _deinterleave(stack[i], planar)
-        if d == 3:
-            _best_of_three_gradients(planar, bm2, bgx, bgy)
-        else:
-            _best_channel_gradients(planar, bm2, bgx, bgy)
-        _grad_mag(obins, approx, bm2, bgx, bgy, mag, ori, rows, irow, _ONE / s / s)
+        if n > 1:
+            for y in range(h):
+                for x in range(w):
+                    mag_i[y, x] = mag[y, i * w + x]
+                    ori_i[y, x] = ori[y, i * w + x]
         r1[:] = _ZERO
-        _grad_hist(mag, ori, r1, h, w, bin_size, n_orients * 2)
+        _grad_hist(mag_i, ori_i, r1, h, w, bin_size, n_orients * 2)
         for k in range(nbo):
             r2[k] = r1[k] + r1[k + nbo]
         nmat = _norm_matrix(r2, n_orients, hb, wb, bin_size)
