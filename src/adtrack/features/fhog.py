@@ -403,35 +403,38 @@ def _norm_matrix(r2, n_orients, hb, wb, bin_size):
 
 
 @njit
-def _normalise_windowed(out, r1, r2, nmat, hb, wb, n_orients, clip, wt):
-    """hogChannels of fhog into ``out`` (3*n_orients + 4, wb, hb), every value times the window ``wt``
-    (wb, hb; ones for none: ``v * 1`` is ``v``), each product taken on the float32 value, as
-    multiplying afterwards: clipped block-normalised sums (type 1) for R1 and R2, texture (type 2)
-    for R1. The 4 blocks of cell (x, y) are N[x+1, y+1], N[x+1, y], N[x, y+1], N[x, y] in that
-    summation order; texture sums run over orientations in ascending order."""
+def _normalise_windowed(out, r1, r2, na1, na0, nb1, nb0, wt, n_orients, clip):
+    """hogChannels of fhog into ``out`` (3*n_orients + 4, wb, L), every value times the window ``wt``
+    (wb, L; ones for none: ``v * 1`` is ``v``), each product taken on the float32 value, as
+    multiplying afterwards: clipped block-normalised sums (type 1) for R1 (``r1`` (2*n_orients, wb,
+    L)) and R2 (``r2``), texture (type 2) for R1. Cell (x, y)'s 4 block norms N[x+1, y+1], N[x+1, y],
+    N[x, y+1], N[x, y], in that summation order, are ``na1``, ``na0``, ``nb1``, ``nb0`` (wb, L) at
+    ``[x, y]``; texture sums run over orientations in ascending order. ``L`` holds the cells of one or
+    more images side by side (a stack's: long rows that vectorise), each computed on its own."""
     n2 = 2 * n_orients
     tex = 3 * n_orients
-    r1v = r1.reshape((n2, wb, hb))
-    r2v = r2.reshape((n_orients, wb, hb))
-    nm = nmat.reshape((wb + 1, hb + 1))
+    wb = out.shape[1]
+    n_l = out.shape[2]
     out[tex:] = _ZERO
     for o in range(n2):
         for x in range(wb):
-            rr = r1v[o, x]
-            na = nm[x + 1]
-            nb_ = nm[x]
+            rr = r1[o, x]
+            a1 = na1[x]
+            a0 = na0[x]
+            b1 = nb1[x]
+            b0 = nb0[x]
             wr = wt[x]
             dst = out[o, x]
             t0 = out[tex, x]
             t1 = out[tex + 1, x]
             t2 = out[tex + 2, x]
             t3 = out[tex + 3, x]
-            for y in range(hb):
+            for y in range(n_l):
                 rv = rr[y]
-                a = min(rv * na[y + 1], clip)
-                b = min(rv * na[y], clip)
-                c = min(rv * nb_[y + 1], clip)
-                e = min(rv * nb_[y], clip)
+                a = min(rv * a1[y], clip)
+                b = min(rv * a0[y], clip)
+                c = min(rv * b1[y], clip)
+                e = min(rv * b0[y], clip)
                 v = (((a * _HALF) + b * _HALF) + c * _HALF) + e * _HALF
                 dst[y] = v * wr[y]
                 t0[y] += a * _TEXTURE_WEIGHT
@@ -440,24 +443,26 @@ def _normalise_windowed(out, r1, r2, nmat, hb, wb, n_orients, clip, wt):
                 t3[y] += e * _TEXTURE_WEIGHT
     for o in range(n_orients):
         for x in range(wb):
-            rr = r2v[o, x]
-            na = nm[x + 1]
-            nb_ = nm[x]
+            rr = r2[o, x]
+            a1 = na1[x]
+            a0 = na0[x]
+            b1 = nb1[x]
+            b0 = nb0[x]
             wr = wt[x]
             dst = out[n2 + o, x]
-            for y in range(hb):
+            for y in range(n_l):
                 rv = rr[y]
-                a = min(rv * na[y + 1], clip)
-                b = min(rv * na[y], clip)
-                c = min(rv * nb_[y + 1], clip)
-                e = min(rv * nb_[y], clip)
+                a = min(rv * a1[y], clip)
+                b = min(rv * a0[y], clip)
+                c = min(rv * b1[y], clip)
+                e = min(rv * b0[y], clip)
                 v = (((a * _HALF) + b * _HALF) + c * _HALF) + e * _HALF
                 dst[y] = v * wr[y]
     for k in range(4):
         for x in range(wb):
             t = out[tex + k, x]
             wr = wt[x]
-            for y in range(hb):
+            for y in range(n_l):
                 t[y] = t[y] * wr[y]
 
 
@@ -562,12 +567,19 @@ def _fhog_stack_kernel(stack, obins, bin_size, n_orients, clip, approx, out, win
     ori_i = np.empty((h, w), np.int32) if n > 1 else ori
     r1 = np.empty(2 * nbo, f32)
     r2 = np.empty(nbo, f32)
-    chans = np.empty((n_out, wb, hb), f32)
-    wt = np.empty((wb, hb), f32)  # the window in the histograms' order (ones for none: v * 1 is v)
-    if not cxy:
-        for x in range(wb):
-            for y in range(hb):
-                wt[x, y] = _ONE if window.size == 0 else window[y, x]
+    # the normalisation too runs once on the cells of every image side by side: R1, R2, the 4 block
+    # norms and the window of image i's cell (x, y) at [.., x, i * hb + y]
+    n_l = n * hb
+    n2 = 2 * n_orients
+    one = n == 1  # a single image's R1, R2 (and, with cxy, its output) are these arrays themselves
+    r1s = r1.reshape((n2, wb, hb)) if one else np.empty((n2, wb, n_l), f32)
+    r2s = r2.reshape((n_orients, wb, hb)) if one else np.empty((n_orients, wb, n_l), f32)
+    na1 = np.empty((wb, n_l), f32)
+    na0 = np.empty((wb, n_l), f32)
+    nb1 = np.empty((wb, n_l), f32)
+    nb0 = np.empty((wb, n_l), f32)
+    wts = np.empty((wb, n_l), f32)
+    chans = out[0] if one and cxy else np.empty((n_out, wb, n_l), f32)
     s = np.float32(bin_size)
     _deinterleave_side_by_side(stack, planar)
     if d == 3:
@@ -587,18 +599,48 @@ def _fhog_stack_kernel(stack, obins, bin_size, n_orients, clip, approx, out, win
         _grad_hist(mag_i, ori_i, r1, h, w, bin_size, n_orients * 2)
         for k in range(nbo):
             r2[k] = r1[k] + r1[k + nbo]
-        nmat = _norm_matrix(r2, n_orients, hb, wb, bin_size)
-        res = out[i]
-        if cxy:
-            _normalise_windowed(res, r1, r2, nmat, hb, wb, n_orients, clip, window)
+        nm = _norm_matrix(r2, n_orients, hb, wb, bin_size).reshape((wb + 1, hb + 1))
+        off = i * hb
+        r1v = r1.reshape((n2, wb, hb))
+        r2v = r2.reshape((n_orients, wb, hb))
+        for x in range(wb):
+            for y in range(hb):
+                na1[x, off + y] = nm[x + 1, y + 1]
+                na0[x, off + y] = nm[x + 1, y]
+                nb1[x, off + y] = nm[x, y + 1]
+                nb0[x, off + y] = nm[x, y]
+                if cxy:
+                    wts[x, off + y] = window[x, y]
+                else:
+                    wts[x, off + y] = _ONE if window.size == 0 else window[y, x]
+        if one:
             continue
-        _normalise_windowed(chans, r1, r2, nmat, hb, wb, n_orients, clip, wt)
+        for o in range(n2):
+            for x in range(wb):
+                for y in range(hb):
+                    r1s[o, x, off + y] = r1v[o, x, y]
+        for o in range(n_orients):
+            for x in range(wb):
+                for y in range(hb):
+                    r2s[o, x, off + y] = r2v[o, x, y]
+    _normalise_windowed(chans, r1s, r2s, na1, na0, nb1, nb0, wts, n_orients, clip)
+    for i in range(n):
+        res = out[i]
+        off = i * hb
+        if cxy:
+            if one:
+                break
+            for ch in range(n_out):
+                for x in range(wb):
+                    for y in range(hb):
+                        res[ch, x, y] = chans[ch, x, off + y]
+            continue
         # x outer: the reads chans[:, x, y] walk along cached lines (y outer took a new line per read)
         for x in range(wb):
             for y in range(hb):
                 dst = res[y, x]
                 for ch in range(n_out):
-                    dst[ch] = chans[ch, x, y]
+                    dst[ch] = chans[ch, x, off + y]
 
 
 def fhog_stack(
