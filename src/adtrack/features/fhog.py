@@ -403,26 +403,24 @@ def _norm_matrix(r2, n_orients, hb, wb, bin_size):
 
 
 @njit
-def _normalise_windowed(out, r1, r2, na1, na0, nb1, nb0, wt, n_orients, clip):
-    """hogChannels of fhog into ``out`` (3*n_orients + 4, wb, L), every value times the window ``wt``
-    (wb, L; ones for none: ``v * 1`` is ``v``), each product taken on the float32 value, as
+def _normalise_windowed(out, r1, r2, nm, wt, n_l, n_orients, clip):
+    """hogChannels of fhog into ``out`` (3*n_orients + 4, wb, >= n_l), every value times the window
+    ``wt`` (wb, >= n_l; ones for none: ``v * 1`` is ``v``), each product taken on the float32 value, as
     multiplying afterwards: clipped block-normalised sums (type 1) for R1 (``r1`` (2*n_orients, wb,
-    L)) and R2 (``r2``), texture (type 2) for R1. Cell (x, y)'s 4 block norms N[x+1, y+1], N[x+1, y],
-    N[x, y+1], N[x, y], in that summation order, are ``na1``, ``na0``, ``nb1``, ``nb0`` (wb, L) at
-    ``[x, y]``; texture sums run over orientations in ascending order. ``L`` holds the cells of one or
-    more images side by side (a stack's: long rows that vectorise), each computed on its own."""
+    >= n_l)) and R2 (``r2``), texture (type 2) for R1. The 4 blocks of cell (x, y) are N[x+1, y+1],
+    N[x+1, y], N[x, y+1], N[x, y] of ``nm`` (wb + 1, >= n_l + 1) in that summation order; texture
+    sums run over orientations in ascending order. Along the last axis, positions 0 .. n_l - 1 hold
+    the cells of one image, or of several side by side (each image's hb cells then one position of
+    padding, whose values are not used: long rows that vectorise)."""
     n2 = 2 * n_orients
     tex = 3 * n_orients
     wb = out.shape[1]
-    n_l = out.shape[2]
     out[tex:] = _ZERO
     for o in range(n2):
         for x in range(wb):
             rr = r1[o, x]
-            a1 = na1[x]
-            a0 = na0[x]
-            b1 = nb1[x]
-            b0 = nb0[x]
+            na = nm[x + 1]
+            nb_ = nm[x]
             wr = wt[x]
             dst = out[o, x]
             t0 = out[tex, x]
@@ -431,10 +429,10 @@ def _normalise_windowed(out, r1, r2, na1, na0, nb1, nb0, wt, n_orients, clip):
             t3 = out[tex + 3, x]
             for y in range(n_l):
                 rv = rr[y]
-                a = min(rv * a1[y], clip)
-                b = min(rv * a0[y], clip)
-                c = min(rv * b1[y], clip)
-                e = min(rv * b0[y], clip)
+                a = min(rv * na[y + 1], clip)
+                b = min(rv * na[y], clip)
+                c = min(rv * nb_[y + 1], clip)
+                e = min(rv * nb_[y], clip)
                 v = (((a * _HALF) + b * _HALF) + c * _HALF) + e * _HALF
                 dst[y] = v * wr[y]
                 t0[y] += a * _TEXTURE_WEIGHT
@@ -444,18 +442,16 @@ def _normalise_windowed(out, r1, r2, na1, na0, nb1, nb0, wt, n_orients, clip):
     for o in range(n_orients):
         for x in range(wb):
             rr = r2[o, x]
-            a1 = na1[x]
-            a0 = na0[x]
-            b1 = nb1[x]
-            b0 = nb0[x]
+            na = nm[x + 1]
+            nb_ = nm[x]
             wr = wt[x]
             dst = out[n2 + o, x]
             for y in range(n_l):
                 rv = rr[y]
-                a = min(rv * a1[y], clip)
-                b = min(rv * a0[y], clip)
-                c = min(rv * b1[y], clip)
-                e = min(rv * b0[y], clip)
+                a = min(rv * na[y + 1], clip)
+                b = min(rv * na[y], clip)
+                c = min(rv * nb_[y + 1], clip)
+                e = min(rv * nb_[y], clip)
                 v = (((a * _HALF) + b * _HALF) + c * _HALF) + e * _HALF
                 dst[y] = v * wr[y]
     for k in range(4):
@@ -486,13 +482,27 @@ def _deinterleave(img, planar):  # pragma: no cover - numba
                 row[x] = np.float32(img[y, x, c])
 
 
+_SIDE_BY_SIDE_MAX_IMAGE = 64  # images up to this wide go side by side (measured: BACF's 200-pixel ones
+_SIDE_BY_SIDE_MAX_WIDTH = 2048  # lost more to the copies than they gained), up to this width in all
+
+
 @njit
-def _deinterleave_side_by_side(stack, planar):  # pragma: no cover - numba
-    """(N, H, W, D) -> (D, H, N * W) float32: image i in columns i * W .. i * W + W - 1."""
-    n, h, w, d = stack.shape
-    for i in range(n):
+def _deinterleave_side_by_side(stack, g0, g1, planar):  # pragma: no cover - numba
+    """Images g0 .. g1 - 1 of an (N, H, W, D) stack -> (D, H, (g1 - g0) W) float32: image g0 + k in
+    columns k W .. k W + W - 1."""
+    _, h, w, d = stack.shape
+    for i in range(g0, g1):
         img = stack[i]
-        o = i * w
+        o = (i - g0) * w
+        if d == 3:  # each source row read once
+            for y in range(h):
+                src = img[y]
+                o0, o1, o2 = planar[0, y], planar[1, y], planar[2, y]
+                for x in range(w):
+                    o0[o + x] = np.float32(src[x, 0])
+                    o1[o + x] = np.float32(src[x, 1])
+                    o2[o + x] = np.float32(src[x, 2])
+            continue
         for c in range(d):
             for y in range(h):
                 src = img[y]
@@ -551,10 +561,15 @@ def _fhog_stack_kernel(stack, obins, bin_size, n_orients, clip, approx, out, win
     wb = w // bin_size
     nbo = hb * wb * n_orients
     n_out = 3 * n_orients + 4
+    n2 = 2 * n_orients
     f32 = np.float32
-    # the per-pixel stages run once on the images side by side (rows n * w wide, which vectorise where
-    # a scale sample's 16 or 32 pixels did not), the images' border columns then redone on their own
-    wide = n * w
+    # Narrow images (a scale filter's 16 to 44-pixel samples) go through every stage together, side
+    # by side: rows n * w wide for the per-pixel stages (then each image's border columns redone on
+    # their own), and each image's cells side by side for the normalisation, so that the loops
+    # vectorise; wider images one at a time (copying them side by side would cost more than it saves).
+    # Every image's values are computed as on its own: the same bits either way.
+    group = n if w <= _SIDE_BY_SIDE_MAX_IMAGE and w * n <= _SIDE_BY_SIDE_MAX_WIDTH else 1
+    wide = group * w
     planar = np.empty((d, h, wide), f32)
     bm2 = np.empty((h, wide), f32)  # the best channel's squared norm and gradients
     bgx = np.empty((h, wide), f32)
@@ -563,84 +578,86 @@ def _fhog_stack_kernel(stack, obins, bin_size, n_orients, clip, approx, out, win
     ori = np.empty((h, wide), np.int32)
     rows = np.empty((2, wide), f32)
     irow = np.empty(wide, np.int32)
-    mag_i = np.empty((h, w), f32) if n > 1 else mag
-    ori_i = np.empty((h, w), np.int32) if n > 1 else ori
+    one = group == 1  # then an image's magnitudes, R1, R2, norms (and, with cxy, output) need no copy
+    mag_i = mag if one else np.empty((h, w), f32)
+    ori_i = ori if one else np.empty((h, w), np.int32)
     r1 = np.empty(2 * nbo, f32)
     r2 = np.empty(nbo, f32)
-    # the normalisation too runs once on the cells of every image side by side: R1, R2, the 4 block
-    # norms and the window of image i's cell (x, y) at [.., x, i * hb + y]
-    n_l = n * hb
-    n2 = 2 * n_orients
-    one = n == 1  # a single image's R1, R2 (and, with cxy, its output) are these arrays themselves
-    r1s = r1.reshape((n2, wb, hb)) if one else np.empty((n2, wb, n_l), f32)
-    r2s = r2.reshape((n_orients, wb, hb)) if one else np.empty((n_orients, wb, n_l), f32)
-    na1 = np.empty((wb, n_l), f32)
-    na0 = np.empty((wb, n_l), f32)
-    nb1 = np.empty((wb, n_l), f32)
-    nb0 = np.empty((wb, n_l), f32)
-    wts = np.empty((wb, n_l), f32)
-    chans = out[0] if one and cxy else np.empty((n_out, wb, n_l), f32)
-    s = np.float32(bin_size)
-    _deinterleave_side_by_side(stack, planar)
-    if d == 3:
-        _best_of_three_gradients(planar, bm2, bgx, bgy)
-    else:
-        _best_channel_gradients(planar, bm2, bgx, bgy)
-    if n > 1:
-        _image_border_gradients(planar, bm2, bgx, bgy, w)
-    _grad_mag(obins, approx, bm2, bgx, bgy, mag, ori, rows, irow, _ONE / s / s)
-    for i in range(n):
-        if n > 1:
-            for y in range(h):
-                for x in range(w):
-                    mag_i[y, x] = mag[y, i * w + x]
-                    ori_i[y, x] = ori[y, i * w + x]
-        r1[:] = _ZERO
-        _grad_hist(mag_i, ori_i, r1, h, w, bin_size, n_orients * 2)
-        for k in range(nbo):
-            r2[k] = r1[k] + r1[k + nbo]
-        nm = _norm_matrix(r2, n_orients, hb, wb, bin_size).reshape((wb + 1, hb + 1))
-        off = i * hb
-        r1v = r1.reshape((n2, wb, hb))
-        r2v = r2.reshape((n_orients, wb, hb))
+    # side by side, the group's image k has cell (x, y) at [.., x, k (hb + 1) + y]; + hb is padding
+    pitch = hb + 1
+    n_l = hb if one else group * pitch - 1
+    width = hb if one else group * pitch
+    r1s = r1.reshape((n2, wb, hb)) if one else np.zeros((n2, wb, width), f32)
+    r2s = r2.reshape((n_orients, wb, hb)) if one else np.zeros((n_orients, wb, width), f32)
+    nms = np.zeros((wb + 1, pitch if one else width), f32)  # the block norms (one image: its own)
+    scratch = np.empty((n_out, wb, width), f32)
+    # the window in the histograms' order (ones for none: v * 1 is v), the same for every image
+    wts = np.zeros((wb, width), f32)
+    for k in range(group):
         for x in range(wb):
             for y in range(hb):
-                na1[x, off + y] = nm[x + 1, y + 1]
-                na0[x, off + y] = nm[x + 1, y]
-                nb1[x, off + y] = nm[x, y + 1]
-                nb0[x, off + y] = nm[x, y]
                 if cxy:
-                    wts[x, off + y] = window[x, y]
+                    wts[x, k * pitch + y] = window[x, y]
                 else:
-                    wts[x, off + y] = _ONE if window.size == 0 else window[y, x]
-        if one:
-            continue
-        for o in range(n2):
-            for x in range(wb):
-                for y in range(hb):
-                    r1s[o, x, off + y] = r1v[o, x, y]
-        for o in range(n_orients):
-            for x in range(wb):
-                for y in range(hb):
-                    r2s[o, x, off + y] = r2v[o, x, y]
-    _normalise_windowed(chans, r1s, r2s, na1, na0, nb1, nb0, wts, n_orients, clip)
-    for i in range(n):
-        res = out[i]
-        off = i * hb
-        if cxy:
+                    wts[x, k * pitch + y] = _ONE if window.size == 0 else window[y, x]
+    s = np.float32(bin_size)
+    for g0 in range(0, n, group):
+        g1 = min(g0 + group, n)
+        _deinterleave_side_by_side(stack, g0, g1, planar)
+        if d == 3:
+            _best_of_three_gradients(planar, bm2, bgx, bgy)
+        else:
+            _best_channel_gradients(planar, bm2, bgx, bgy)
+        if not one:
+            _image_border_gradients(planar, bm2, bgx, bgy, w)
+        _grad_mag(obins, approx, bm2, bgx, bgy, mag, ori, rows, irow, _ONE / s / s)
+        for k in range(g1 - g0):
+            if not one:
+                for y in range(h):
+                    for x in range(w):
+                        mag_i[y, x] = mag[y, k * w + x]
+                        ori_i[y, x] = ori[y, k * w + x]
+            r1[:] = _ZERO
+            _grad_hist(mag_i, ori_i, r1, h, w, bin_size, n2)
+            for j in range(nbo):
+                r2[j] = r1[j] + r1[j + nbo]
+            nm = _norm_matrix(r2, n_orients, hb, wb, bin_size).reshape((wb + 1, hb + 1))
             if one:
-                break
-            for ch in range(n_out):
+                nms = nm
+                continue
+            off = k * pitch
+            for x in range(wb + 1):
+                for y in range(hb + 1):
+                    nms[x, off + y] = nm[x, y]
+            r1v = r1.reshape((n2, wb, hb))
+            r2v = r2.reshape((n_orients, wb, hb))
+            for o in range(n2):
                 for x in range(wb):
                     for y in range(hb):
-                        res[ch, x, y] = chans[ch, x, off + y]
-            continue
-        # x outer: the reads chans[:, x, y] walk along cached lines (y outer took a new line per read)
-        for x in range(wb):
-            for y in range(hb):
-                dst = res[y, x]
+                        r1s[o, x, off + y] = r1v[o, x, y]
+            for o in range(n_orients):
+                for x in range(wb):
+                    for y in range(hb):
+                        r2s[o, x, off + y] = r2v[o, x, y]
+        chans = out[g0] if one and cxy else scratch
+        _normalise_windowed(chans, r1s, r2s, nms, wts, n_l, n_orients, clip)
+        for k in range(g1 - g0):
+            res = out[g0 + k]
+            off = k * pitch
+            if cxy:
+                if one:
+                    break
                 for ch in range(n_out):
-                    dst[ch] = chans[ch, x, off + y]
+                    for x in range(wb):
+                        for y in range(hb):
+                            res[ch, x, y] = chans[ch, x, off + y]
+                continue
+            # x outer: the reads chans[:, x, y] walk along cached lines (y outer took a new line per read)
+            for x in range(wb):
+                for y in range(hb):
+                    dst = res[y, x]
+                    for ch in range(n_out):
+                        dst[ch] = chans[ch, x, off + y]
 
 
 def fhog_stack(
