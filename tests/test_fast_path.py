@@ -70,7 +70,8 @@ def test_fhog_stack_equals_per_image() -> None:
     # also for images 2 or 3 pixels wide (all border columns) and a scale filter's 33 samples
     for shape, cell in [((4, 37, 29, 3), 4), ((3, 30, 30, 1), 3), ((2, 9, 13, 3), 4), ((33, 32, 16, 3), 4),
                         ((5, 8, 2, 3), 1), ((3, 6, 3, 1), 2), ((2, 12, 12, 2), 4),
-                        ((3, 12, 700, 3), 4), ((3, 10, 70, 1), 4)]:  # too wide for side by side: one at a time
+                        # too wide for side by side: one at a time
+                        ((3, 12, 700, 3), 4), ((3, 10, 70, 1), 4)]:
         stack = rng.integers(0, 256, shape, dtype=np.uint8)
         stack[0, :, :2] = 7  # flat borders: zero gradients, ties between channels
         expected = np.stack([fhog(img, cell_size=cell) for img in stack])

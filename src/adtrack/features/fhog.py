@@ -403,22 +403,21 @@ def _norm_matrix(r2, n_orients, hb, wb, bin_size):
 
 
 @njit
-def _normalise_windowed(out, r1, r2, nm, wt, n_l, n_orients, clip):
-    """hogChannels of fhog into ``out`` (3*n_orients + 4, wb, >= n_l), every value times the window
-    ``wt`` (wb, >= n_l; ones for none: ``v * 1`` is ``v``), each product taken on the float32 value, as
-    multiplying afterwards: clipped block-normalised sums (type 1) for R1 (``r1`` (2*n_orients, wb,
-    >= n_l)) and R2 (``r2``), texture (type 2) for R1. The 4 blocks of cell (x, y) are N[x+1, y+1],
-    N[x+1, y], N[x, y+1], N[x, y] of ``nm`` (wb + 1, >= n_l + 1) in that summation order; texture
-    sums run over orientations in ascending order. Along the last axis, positions 0 .. n_l - 1 hold
-    the cells of one image, or of several side by side (each image's hb cells then one position of
-    padding, whose values are not used: long rows that vectorise)."""
+def _normalise_windowed(out, r1, r2, nmat, hb, wb, n_orients, clip, wt):
+    """hogChannels of fhog into ``out`` (3*n_orients + 4, wb, hb), every value times the window ``wt``
+    (wb, hb; ones for none: ``v * 1`` is ``v``), each product taken on the float32 value, as
+    multiplying afterwards: clipped block-normalised sums (type 1) for R1 and R2, texture (type 2)
+    for R1. The 4 blocks of cell (x, y) are N[x+1, y+1], N[x+1, y], N[x, y+1], N[x, y] in that
+    summation order; texture sums run over orientations in ascending order."""
     n2 = 2 * n_orients
     tex = 3 * n_orients
-    wb = out.shape[1]
+    r1v = r1.reshape((n2, wb, hb))
+    r2v = r2.reshape((n_orients, wb, hb))
+    nm = nmat.reshape((wb + 1, hb + 1))
     out[tex:] = _ZERO
     for o in range(n2):
         for x in range(wb):
-            rr = r1[o, x]
+            rr = r1v[o, x]
             na = nm[x + 1]
             nb_ = nm[x]
             wr = wt[x]
@@ -427,7 +426,7 @@ def _normalise_windowed(out, r1, r2, nm, wt, n_l, n_orients, clip):
             t1 = out[tex + 1, x]
             t2 = out[tex + 2, x]
             t3 = out[tex + 3, x]
-            for y in range(n_l):
+            for y in range(hb):
                 rv = rr[y]
                 a = min(rv * na[y + 1], clip)
                 b = min(rv * na[y], clip)
@@ -441,12 +440,12 @@ def _normalise_windowed(out, r1, r2, nm, wt, n_l, n_orients, clip):
                 t3[y] += e * _TEXTURE_WEIGHT
     for o in range(n_orients):
         for x in range(wb):
-            rr = r2[o, x]
+            rr = r2v[o, x]
             na = nm[x + 1]
             nb_ = nm[x]
             wr = wt[x]
             dst = out[n2 + o, x]
-            for y in range(n_l):
+            for y in range(hb):
                 rv = rr[y]
                 a = min(rv * na[y + 1], clip)
                 b = min(rv * na[y], clip)
@@ -458,7 +457,7 @@ def _normalise_windowed(out, r1, r2, nm, wt, n_l, n_orients, clip):
         for x in range(wb):
             t = out[tex + k, x]
             wr = wt[x]
-            for y in range(n_l):
+            for y in range(hb):
                 t[y] = t[y] * wr[y]
 
 
@@ -563,10 +562,9 @@ def _fhog_stack_kernel(stack, obins, bin_size, n_orients, clip, approx, out, win
     n_out = 3 * n_orients + 4
     n2 = 2 * n_orients
     f32 = np.float32
-    # Narrow images (a scale filter's 16 to 44-pixel samples) go through every stage together, side
-    # by side: rows n * w wide for the per-pixel stages (then each image's border columns redone on
-    # their own), and each image's cells side by side for the normalisation, so that the loops
-    # vectorise; wider images one at a time (copying them side by side would cost more than it saves).
+    # Narrow images (a scale filter's 16 to 44-pixel samples) go through the per-pixel stages together,
+    # side by side in rows n * w wide that vectorise (then each image's border columns are redone on
+    # their own); wider images one at a time (copying them side by side would cost more than it saves).
     # Every image's values are computed as on its own: the same bits either way.
     group = n if w <= _SIDE_BY_SIDE_MAX_IMAGE and w * n <= _SIDE_BY_SIDE_MAX_WIDTH else 1
     wide = group * w
@@ -578,32 +576,25 @@ def _fhog_stack_kernel(stack, obins, bin_size, n_orients, clip, approx, out, win
     ori = np.empty((h, wide), np.int32)
     rows = np.empty((2, wide), f32)
     irow = np.empty(wide, np.int32)
-    one = group == 1  # then an image's magnitudes, R1, R2, norms (and, with cxy, output) need no copy
+    one = group == 1  # then an image's magnitudes need no copy
     mag_i = mag if one else np.empty((h, w), f32)
     ori_i = ori if one else np.empty((h, w), np.int32)
     r1 = np.empty(2 * nbo, f32)
     r2 = np.empty(nbo, f32)
-    # side by side, the group's image k has cell (x, y) at [.., x, k (hb + 1) + y]; + hb is padding
-    pitch = hb + 1
-    n_l = hb if one else group * pitch - 1
-    width = hb if one else group * pitch
-    r1s = r1.reshape((n2, wb, hb)) if one else np.zeros((n2, wb, width), f32)
-    r2s = r2.reshape((n_orients, wb, hb)) if one else np.zeros((n_orients, wb, width), f32)
-    nms = np.zeros((wb + 1, pitch if one else width), f32)  # the block norms (one image: its own)
-    scratch = np.empty((n_out, wb, width), f32)
-    # the window in the histograms' order (ones for none: v * 1 is v), the same for every image
-    wts = np.zeros((wb, width), f32)
-    for k in range(group):
+    chans = np.empty((n_out, wb, hb), f32)
+    wt = np.empty((wb, hb), f32)  # the window in the histograms' order (ones for none: v * 1 is v)
+    if not cxy:
         for x in range(wb):
             for y in range(hb):
-                if cxy:
-                    wts[x, k * pitch + y] = window[x, y]
-                else:
-                    wts[x, k * pitch + y] = _ONE if window.size == 0 else window[y, x]
+                wt[x, y] = _ONE if window.size == 0 else window[y, x]
+    win = window if cxy else wt
     s = np.float32(bin_size)
     for g0 in range(0, n, group):
         g1 = min(g0 + group, n)
-        _deinterleave_side_by_side(stack, g0, g1, planar)
+        if one:
+            _deinterleave(stack[g0], planar)
+        else:
+            _deinterleave_side_by_side(stack, g0, g1, planar)
         if d == 3:
             _best_of_three_gradients(planar, bm2, bgx, bgy)
         else:
@@ -621,43 +612,17 @@ def _fhog_stack_kernel(stack, obins, bin_size, n_orients, clip, approx, out, win
             _grad_hist(mag_i, ori_i, r1, h, w, bin_size, n2)
             for j in range(nbo):
                 r2[j] = r1[j] + r1[j + nbo]
-            nm = _norm_matrix(r2, n_orients, hb, wb, bin_size).reshape((wb + 1, hb + 1))
-            if one:
-                nms = nm
-                continue
-            off = k * pitch
-            for x in range(wb + 1):
-                for y in range(hb + 1):
-                    nms[x, off + y] = nm[x, y]
-            r1v = r1.reshape((n2, wb, hb))
-            r2v = r2.reshape((n_orients, wb, hb))
-            for o in range(n2):
-                for x in range(wb):
-                    for y in range(hb):
-                        r1s[o, x, off + y] = r1v[o, x, y]
-            for o in range(n_orients):
-                for x in range(wb):
-                    for y in range(hb):
-                        r2s[o, x, off + y] = r2v[o, x, y]
-        chans = out[g0] if one and cxy else scratch
-        _normalise_windowed(chans, r1s, r2s, nms, wts, n_l, n_orients, clip)
-        for k in range(g1 - g0):
+            nmat = _norm_matrix(r2, n_orients, hb, wb, bin_size)
             res = out[g0 + k]
-            off = k * pitch
+            _normalise_windowed(res if cxy else chans, r1, r2, nmat, hb, wb, n_orients, clip, win)
             if cxy:
-                if one:
-                    break
-                for ch in range(n_out):
-                    for x in range(wb):
-                        for y in range(hb):
-                            res[ch, x, y] = chans[ch, x, off + y]
                 continue
             # x outer: the reads chans[:, x, y] walk along cached lines (y outer took a new line per read)
             for x in range(wb):
                 for y in range(hb):
                     dst = res[y, x]
                     for ch in range(n_out):
-                        dst[ch] = chans[ch, x, off + y]
+                        dst[ch] = chans[ch, x, y]
 
 
 def fhog_stack(
