@@ -256,11 +256,12 @@ def _grad_mag(obins, approx, bm2, bgx, bgy, mag, ori, rows, irow, s_inv2):
 
 
 @njit
-def _grad_hist(mag, ori, hist, h, w, bin_size, n_orients):
+def _grad_hist(mag, ori, hist, h, w, bin_size, n_orients, col0=0):
     """Histograms with softBin = -1 (nearest orientation, bilinear space); flat index o*nb + x*hb + y.
-    ``mag`` and ``ori`` (H, W) are the weights and orientation bins of :func:`_grad_mag`; pixels are
-    visited column by column as in the MEX, so every bin sums its terms in the MEX's order (unsigned
-    flat offsets: no negative-index checks)."""
+    ``mag`` and ``ori`` (H, >= col0 + W) are the weights and orientation bins of :func:`_grad_mag`, the
+    image in columns ``col0`` .. ``col0 + W - 1`` (images side by side); pixels are visited column by
+    column as in the MEX, so every bin sums its terms in the MEX's order (unsigned flat offsets: no
+    negative-index checks)."""
     hb = h // bin_size
     wb = w // bin_size
     h0 = hb * bin_size
@@ -268,7 +269,7 @@ def _grad_hist(mag, ori, hist, h, w, bin_size, n_orients):
     nb = wb * hb
     unb = np.uint64(nb)
     uhb = np.uint64(hb)
-    uw = np.uint64(w)
+    uw = np.uint64(mag.shape[1])  # the row pitch
     mflat = mag.reshape(-1)
     oflat = ori.reshape(-1)
     s = np.float32(bin_size)
@@ -284,7 +285,7 @@ def _grad_hist(mag, ori, hist, h, w, bin_size, n_orients):
         xb = xb + s_inv
         yb = init
         y = 0
-        p = np.uint64(x)
+        p = np.uint64(col0 + x)
         # leading rows: no top bin
         while y < half_bin:
             yb0 = -1
@@ -576,9 +577,7 @@ def _fhog_stack_kernel(stack, obins, bin_size, n_orients, clip, approx, out, win
     ori = np.empty((h, wide), np.int32)
     rows = np.empty((2, wide), f32)
     irow = np.empty(wide, np.int32)
-    one = group == 1  # then an image's magnitudes need no copy
-    mag_i = mag if one else np.empty((h, w), f32)
-    ori_i = ori if one else np.empty((h, w), np.int32)
+    one = group == 1
     r1 = np.empty(2 * nbo, f32)
     r2 = np.empty(nbo, f32)
     chans = np.empty((n_out, wb, hb), f32)
@@ -603,13 +602,8 @@ def _fhog_stack_kernel(stack, obins, bin_size, n_orients, clip, approx, out, win
             _image_border_gradients(planar, bm2, bgx, bgy, w)
         _grad_mag(obins, approx, bm2, bgx, bgy, mag, ori, rows, irow, _ONE / s / s)
         for k in range(g1 - g0):
-            if not one:
-                for y in range(h):
-                    for x in range(w):
-                        mag_i[y, x] = mag[y, k * w + x]
-                        ori_i[y, x] = ori[y, k * w + x]
             r1[:] = _ZERO
-            _grad_hist(mag_i, ori_i, r1, h, w, bin_size, n2)
+            _grad_hist(mag, ori, r1, h, w, bin_size, n2, k * w)
             for j in range(nbo):
                 r2[j] = r1[j] + r1[j + nbo]
             nmat = _norm_matrix(r2, n_orients, hb, wb, bin_size)
