@@ -124,7 +124,7 @@ def fhog_num_channels(n_orients: int = 9) -> int:
 
 @njit
 def _best_of_three_gradients(planar, bm2, bgx, bgy):
-    """:func:`_best_channel_gradients` of a 3-channel image, one pass per row."""
+    """:func:`_best_channel_gradients` of a 3-channel image, one pass per row (interior columns)."""
     _, h, w = planar.shape
     for y in range(h):
         yp = max(y - 1, 0)
@@ -154,18 +154,6 @@ def _best_of_three_gradients(planar, bm2, bgx, bgy):
             bm[x] = m2 if t2 else bmv
             bx[x] = gx2 if t2 else bxv
             by[x] = gy2 if t2 else byv
-        # the generic loop's border columns, kept inline: as a called helper they halved this loop's speed
-        for x in (0, w - 1):
-            xp = max(x - 1, 0)
-            xn = min(x + 1, w - 1)
-            for c in range(3):
-                gxv = (planar[c, y, xn] - planar[c, y, xp]) * _ONE
-                gyv = (planar[c, yn, x] - planar[c, yp, x]) * ry
-                m2 = gxv * gxv + gyv * gyv
-                if c == 0 or m2 > bm[x]:
-                    bm[x] = m2
-                    bx[x] = gxv
-                    by[x] = gyv
 
 
 @njit
@@ -195,16 +183,6 @@ def _best_channel_gradients(planar, bm2, bgx, bgy):
                 bm[x] = m2 if take else bm[x]
                 bx[x] = gxv if take else bx[x]
                 by[x] = gyv if take else by[x]
-            for x in (0, w - 1):
-                xp = max(x - 1, 0)
-                xn = min(x + 1, w - 1)
-                gxv = (planar[c, y, xn] - planar[c, y, xp]) * _ONE
-                gyv = (planar[c, yn, x] - planar[c, yp, x]) * ry
-                m2 = gxv * gxv + gyv * gyv
-                if first or m2 > bm[x]:
-                    bm[x] = m2
-                    bx[x] = gxv
-                    by[x] = gyv
 
 
 @njit
@@ -513,9 +491,9 @@ def _deinterleave_side_by_side(stack, g0, g1, planar):  # pragma: no cover - num
 
 @njit
 def _image_border_gradients(planar, bm2, bgx, bgy, w):  # pragma: no cover - numba
-    """The gradients of every image's first and last column in side-by-side rows (the wide pass took
-    central differences across the images' borders there): one-sided within the image, the best
-    channel first on ties, exactly as the per-image border columns of the gradient kernels."""
+    """The gradients of every image's first and last column (images side by side in rows of width
+    ``n * w``; the gradient kernels fill the interior columns): one-sided within the image, not
+    halved, the best channel first on ties."""
     d, h, wide = planar.shape
     for y in range(h):
         yp = max(y - 1, 0)
@@ -598,8 +576,7 @@ def _fhog_stack_kernel(stack, obins, bin_size, n_orients, clip, approx, out, win
             _best_of_three_gradients(planar, bm2, bgx, bgy)
         else:
             _best_channel_gradients(planar, bm2, bgx, bgy)
-        if not one:
-            _image_border_gradients(planar, bm2, bgx, bgy, w)
+        _image_border_gradients(planar, bm2, bgx, bgy, w)
         _grad_mag(obins, approx, bm2, bgx, bgy, mag, ori, rows, irow, _ONE / s / s)
         for k in range(g1 - g0):
             r1[:] = _ZERO
