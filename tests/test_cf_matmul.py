@@ -29,7 +29,8 @@ def _loop_reference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 @pytest.mark.parametrize(("m", "k", "n"), [(12, 50, 1092), (50, 12, 1092), (5, 7, 9), (3, 46, 100),
-                                           (13, 30, 31), (1, 1, 1), (4, 24, 8), (7, 25, 17)])
+                                           (13, 30, 31), (1, 1, 1), (4, 24, 8), (7, 25, 17),
+                                           (40, 1, 33), (40, 13, 200), (6, 2, 16)])
 def test_complex_product_has_the_defined_bits(m: int, k: int, n: int) -> None:
     rng = np.random.default_rng(m * 1000 + k * 10 + n)
     a, b = _c(rng, m, k), _c(rng, k, n)
@@ -48,7 +49,8 @@ def test_strided_and_batched_operands() -> None:
         np.testing.assert_array_equal(got[s].view(np.uint64), _loop_reference(a, b[s]).view(np.uint64))
 
 
-@pytest.mark.parametrize(("m", "k", "n"), [(33, 34, 34), (7, 3, 5), (744, 33, 34), (2, 40, 70)])
+@pytest.mark.parametrize(("m", "k", "n"), [(33, 34, 34), (7, 3, 5), (744, 33, 34), (2, 40, 70),
+                                           (40, 1, 17), (9, 2, 40), (40, 13, 64)])
 def test_real_product_tiles_equal_the_loop(m: int, k: int, n: int) -> None:
     rng = np.random.default_rng(k)
     a = rng.standard_normal((m, k)).astype(np.float32)

@@ -91,7 +91,6 @@ def _accumulate(a_re, a_im, b, b_swapped, out):  # pragma: no cover - numba
 
 _F32_2D = types.Array(types.float32, 2, "C")
 _TILE_ROWS, _TILE_COLS = 4, 16  # output rows x float32 columns kept in registers over all k
-_TILE_MIN_K = 24  # shorter sums take the loop version (measured: K = 12 is faster there, K = 26 tiled)
 
 
 def _make_tile(two: bool, n_rows: int):
@@ -162,45 +161,48 @@ _rtile4, _rtile3, _rtile2, _rtile1 = (_make_tile(False, r) for r in (4, 3, 2, 1)
 
 
 @njit(inline="always")
-def _tile(two, rows, a_re, a_im, b, out, i, j):  # pragma: no cover - numba
+def _tile_columns(two, rows, a_re, a_im, b, out, i, n16):  # pragma: no cover - numba
+    """Register tiles of ``rows`` output rows from row ``i`` over the first ``n16`` columns, the tile
+    variant chosen once per block of rows (chosen per tile, the dispatch cost as much as a short sum)."""
     if two:
         if rows == 4:
-            _ctile4(a_re, a_im, b, out, i, j)
+            for j in range(0, n16, _TILE_COLS):
+                _ctile4(a_re, a_im, b, out, i, j)
         elif rows == 3:
-            _ctile3(a_re, a_im, b, out, i, j)
+            for j in range(0, n16, _TILE_COLS):
+                _ctile3(a_re, a_im, b, out, i, j)
         elif rows == 2:
-            _ctile2(a_re, a_im, b, out, i, j)
+            for j in range(0, n16, _TILE_COLS):
+                _ctile2(a_re, a_im, b, out, i, j)
         else:
-            _ctile1(a_re, a_im, b, out, i, j)
+            for j in range(0, n16, _TILE_COLS):
+                _ctile1(a_re, a_im, b, out, i, j)
     elif rows == 4:
-        _rtile4(a_re, a_re, b, out, i, j)
+        for j in range(0, n16, _TILE_COLS):
+            _rtile4(a_re, a_re, b, out, i, j)
     elif rows == 3:
-        _rtile3(a_re, a_re, b, out, i, j)
+        for j in range(0, n16, _TILE_COLS):
+            _rtile3(a_re, a_re, b, out, i, j)
     elif rows == 2:
-        _rtile2(a_re, a_re, b, out, i, j)
+        for j in range(0, n16, _TILE_COLS):
+            _rtile2(a_re, a_re, b, out, i, j)
     else:
-        _rtile1(a_re, a_re, b, out, i, j)
+        for j in range(0, n16, _TILE_COLS):
+            _rtile1(a_re, a_re, b, out, i, j)
 
 
 @njit
 def _tiled(a_re, a_im, b, out):  # pragma: no cover - numba
     """:func:`_accumulate` of C-contiguous float32 operands (``a_im`` empty: real products; else ``b``
     holds (re, im) pairs) by register tiles, the last < 16 columns by tiles on a zero-padded copy
-    (the same operations per element as the loop version, so the choice never changes a bit)."""
+    (the same operations per element as the loop version, so the choice never changes a bit; the
+    tiles are faster for every sum length, measured from K = 1)."""
     m, kn = a_re.shape
     n = b.shape[1]
     two = a_im.size > 0
-    if kn < _TILE_MIN_K:  # too few steps to repay the tiles' reloads of a: the loop version
-        swapped = np.empty_like(b)
-        if two:
-            _swap_to(b, swapped)
-        _accumulate(a_re, a_im, b, swapped, out)
-        return
     n16 = n - n % _TILE_COLS
     for i in range(0, m, _TILE_ROWS):
-        rows = min(_TILE_ROWS, m - i)
-        for j in range(0, n16, _TILE_COLS):
-            _tile(two, rows, a_re, a_im, b, out, i, j)
+        _tile_columns(two, min(_TILE_ROWS, m - i), a_re, a_im, b, out, i, n16)
     if n16 < n:
         # the last columns by one more column of tiles on a zero-padded copy (its extra lanes are
         # dropped): the same operations per element as the loop version, in vector registers
@@ -211,20 +213,10 @@ def _tiled(a_re, a_im, b, out):  # pragma: no cover - numba
                 edge[k, c] = b[k, n16 + c]
         res = np.empty((m, _TILE_COLS), dtype=out.dtype)
         for i in range(0, m, _TILE_ROWS):
-            _tile(two, min(_TILE_ROWS, m - i), a_re, a_im, edge, res, i, 0)
+            _tile_columns(two, min(_TILE_ROWS, m - i), a_re, a_im, edge, res, i, _TILE_COLS)
         for r in range(m):
             for c in range(rest):
                 out[r, n16 + c] = res[r, c]
-
-
-@njit
-def _swap_to(b, dst):  # pragma: no cover - numba
-    """(K, 2N) float32 rows of (re, im) pairs -> (-im, re) pairs: ``i * b`` as the same layout."""
-    kn, n2 = b.shape
-    for k in range(kn):
-        for j in range(0, n2, 2):
-            dst[k, j] = -b[k, j + 1]
-            dst[k, j + 1] = b[k, j]
 
 
 @njit
