@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import BadFrameError, MissingResourceError
-from ..jit import njit
+from ..jit import njit, prefetch
 
 __all__ = [
     "CN_TABLE_NPY_SHA256", "CN_TABLE_SHAPE", "PACKAGED_CN_TABLE", "colornames_feature", "load_cn_table",
@@ -108,10 +108,13 @@ def load_cn_table(path: str | os.PathLike[str] | None = None) -> np.ndarray:
 def _cn_cells_kernel(rgb, table, cell):
     """Table rows of index R//8 + 32*(G//8) + 1024*(B//8), cell-averaged exactly like ``cell_average``.
 
-    Returns (H//cell, W//cell, K) float32. Each pixel row is first gathered into a contiguous
-    (W, K) buffer, so that the running column sums, the integral row and the block sums are
-    contiguous passes over all channels; each channel sees the same additions in the same order as
-    ``cell_average`` (a float32 integral image), so the values are identical.
+    Returns (H//cell, W//cell, K) float32. A first pass computes every pixel's index and prefetches its
+    table row: a dark, enhanced patch is noisy, reads thousands of rows scattered over the 1.3 MB
+    table, and otherwise waits for each miss in turn (measured: twice the time of a day patch). Each
+    pixel row is then gathered into a contiguous (W, K) buffer, so that the running column sums, the
+    integral row and the block sums are contiguous passes over all channels; each channel sees the
+    same additions in the same order as ``cell_average`` (a float32 integral image), so the values
+    are identical.
     """
     h, w, _ = rgb.shape
     d = table.shape[1]
@@ -124,11 +127,19 @@ def _cn_cells_kernel(rgb, table, cell):
     prev = np.zeros(n + d, dtype=np.float32)  # integral row k*cell (row 0: the zero padding)
     cur = np.zeros(n + d, dtype=np.float32)
     area = np.float32(cell * cell)
+    flat = table.reshape(-1)
+    rows = np.empty((hb * cell, wb * cell), dtype=np.int64)
+    for y in range(hb * cell):
+        for x in range(wb * cell):
+            i = (np.int64(rgb[y, x, 0]) >> 3) + 32 * (np.int64(rgb[y, x, 1]) >> 3) + \
+                1024 * (np.int64(rgb[y, x, 2]) >> 3)
+            rows[y, x] = i
+            prefetch(flat, i * d)  # a row may straddle two cache lines
+            prefetch(flat, i * d + d - 1)
     for k in range(hb):
         for y in range(k * cell, (k + 1) * cell):
             for x in range(wb * cell):
-                i = (np.int64(rgb[y, x, 0]) >> 3) + 32 * (np.int64(rgb[y, x, 1]) >> 3) + \
-                    1024 * (np.int64(rgb[y, x, 2]) >> 3)
+                i = rows[y, x]
                 o = x * d
                 for c in range(d):
                     row_values[o + c] = table[i, c]
