@@ -13,6 +13,9 @@ so the wrapper every kernel would otherwise compile is not needed).
 from __future__ import annotations
 
 import numba
+from llvmlite import ir
+from numba.core import types
+from numba.extending import intrinsic
 
 OPTIONS = {"cache": True, "nogil": True, "error_model": "numpy", "no_cfunc_wrapper": True}
 
@@ -24,34 +27,23 @@ def njit(fn=None, **options):
     return decorator if fn is None else decorator(fn)
 
 
-def _prefetch_codegen(context, builder, signature, args):
-    from llvmlite import ir
-    from numba.core import types
 
-    arr = context.make_array(signature.args[0])(context, builder, args[0])
-    index = context.cast(builder, args[1], signature.args[1], types.intp)
-    i8p = ir.IntType(8).as_pointer()
-    i32 = ir.IntType(32)
-    fn = builder.module.declare_intrinsic("llvm.prefetch", [i8p],
-                                          ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32]))
-    # read, locality 3 (keep in every cache level), data cache
-    builder.call(fn, [builder.bitcast(builder.gep(arr.data, [index]), i8p), i32(0), i32(3), i32(1)])
-    return context.get_dummy_value()
+@intrinsic
+def prefetch(typingctx, arr, index):
+    """A hint to bring the cache line of ``arr.flat[index]`` (a C-contiguous array) towards the core:
+    no effect on any value, not even a fault for an index out of bounds (it is not checked)."""
+    if not (isinstance(arr, types.Array) and arr.layout == "C" and isinstance(index, types.Integer)):
+        return None
 
+    def codegen(context, builder, signature, args):
+        data = context.make_array(signature.args[0])(context, builder, args[0]).data
+        i = context.cast(builder, args[1], signature.args[1], types.intp)
+        i8p = ir.IntType(8).as_pointer()
+        i32 = ir.IntType(32)
+        fn = builder.module.declare_intrinsic("llvm.prefetch", [i8p],
+                                              ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32]))
+        # read, locality 3 (keep in every cache level), data cache
+        builder.call(fn, [builder.bitcast(builder.gep(data, [i]), i8p), i32(0), i32(3), i32(1)])
+        return context.get_dummy_value()
 
-def _make_prefetch():
-    from numba.core import types
-    from numba.extending import intrinsic
-
-    @intrinsic
-    def prefetch(typingctx, arr, index):
-        """A hint to bring the cache line of ``arr.flat[index]`` (a C-contiguous array) towards the core:
-        no effect on any value, not even a fault for an index out of bounds (it is not checked)."""
-        if not (isinstance(arr, types.Array) and arr.layout == "C" and isinstance(index, types.Integer)):
-            return None
-        return types.void(arr, index), _prefetch_codegen
-
-    return prefetch
-
-
-prefetch = _make_prefetch()
+    return types.void(arr, index), codegen
