@@ -93,6 +93,21 @@ def test_eta_zero_context_filter_equals_bacf_single_filter(schedule: str) -> Non
     assert np.abs(coupled - bacf).max() > 1e-3 * np.abs(bacf).max()
 
 
+def test_h_step_order_is_rounding_only() -> None:
+    # the columns-first H step (the fast path's default for tall supports) against the rows-first
+    # one: other rounding of the same filters, so the same values to float32 precision
+    xf, xf_m, yf = _spectra(4, channels=42)
+    tall = (13, 4)
+    outs = {order: train_dual(xf, xf_m, yf, SIZE, tall, DualADMMSettings(h_step_order=order))
+            for order in ("rows", "columns", "auto")}
+    for a, b in zip(outs["columns"], outs["rows"], strict=True):
+        assert a.tobytes() != b.tobytes()
+        np.testing.assert_allclose(a, b, rtol=0, atol=2e-5 * np.abs(b).max())
+    assert all(a.tobytes() == b.tobytes() for a, b in zip(outs["auto"], outs["columns"], strict=True))
+    with pytest.raises(ConfigError):
+        adtrack.make_config("adtrack", h_step_order="diagonal")
+
+
 def test_context_alone_with_eta_is_rejected() -> None:
     xf, _, yf = _spectra()
     with pytest.raises(ValueError):

@@ -6,7 +6,17 @@ import numba
 import numpy as np
 import pytest
 
-from adtrack.cf.lanes import conj_dot2, sq_norm
+from adtrack.cf.lanes import (
+    conj_dot2,
+    conj_dot2_at,
+    g_q_update,
+    g_q_update_other,
+    g_q_zero,
+    g_q_zero_other,
+    l_add,
+    l_set,
+    sq_norm,
+)
 
 
 @numba.njit
@@ -63,3 +73,85 @@ def test_offset_selects_the_row() -> None:
     x = (rng.standard_normal((3, 16)) + 1j * rng.standard_normal((3, 16))).astype(np.complex64)
     flat = x.reshape(-1).view(np.float32)
     assert np.float32(_norm(flat, 2 * 16 * 2, 16)) == _defined_order(x[2], x[2], 16)[2]
+
+
+def test_conj_dot2_at_reads_b_at_its_own_offset() -> None:
+    rng = np.random.default_rng(4)
+    x, a = ((rng.standard_normal((2, 16)) + 1j * rng.standard_normal((2, 16))).astype(np.complex64)
+            for _ in range(2))
+    b = (rng.standard_normal((5, 16)) + 1j * rng.standard_normal((5, 16))).astype(np.complex64)
+    xv, av, bv = (m.reshape(-1).view(np.float32) for m in (x, a, b))
+    got = _sums_at(xv, av, bv, 32, 4 * 32, 16)
+    assert got == _sums(x[1].view(np.float32), a[1].view(np.float32), b[4].view(np.float32), 0, 16)
+
+
+@numba.njit
+def _sums_at(xv, av, bv, off, off_b, n_ch):
+    return conj_dot2_at(xv, av, bv, off, off_b, n_ch)
+
+
+@numba.njit
+def _updates_vector(x, l, h, h_o, g, q, off, off_t, n_ch, yt, inv_mu, mu, c_other, kind):
+    xv, lv, hv, hov, gv, qv = (x.view(np.float32), l.view(np.float32), h.view(np.float32),
+                               h_o.view(np.float32), g.view(np.float32), q.view(np.float32))
+    if kind == 0:
+        g_q_update(xv, lv, hv, hov, gv, qv, off, off_t, n_ch, yt.real, yt.imag, inv_mu, mu, c_other)
+    elif kind == 1:
+        g_q_update_other(xv, lv, hv, hov, gv, qv, off, off_t, n_ch, yt.real, yt.imag, inv_mu, mu, c_other)
+    elif kind == 2:
+        g_q_zero(xv, lv, hv, hov, gv, qv, off, off_t, n_ch, yt.real, yt.imag, inv_mu, mu, c_other)
+    elif kind == 3:
+        g_q_zero_other(xv, lv, hv, hov, gv, qv, off, off_t, n_ch, yt.real, yt.imag, inv_mu, mu, c_other)
+    elif kind == 4:
+        l_set(gv, hv, lv, off, off_t, n_ch, mu)
+    else:
+        l_add(gv, hv, lv, off, off_t, n_ch, mu)
+
+
+@numba.njit
+def _updates_scalar(x, l, h, h_o, g, q, k, kt, n_ch, yt, inv_mu, mu, c_other, kind):
+    # numba's own complex64 arithmetic, the definition the vectors reproduce
+    for c in range(n_ch):
+        if kind == 0:
+            g[k + c] = yt * x[k + c] - inv_mu * l[k + c] + h[kt + c]
+            q[kt + c] = mu * g[k + c] + l[k + c]
+        elif kind == 1:
+            g[k + c] = yt * x[k + c] - inv_mu * l[k + c] + h[kt + c]
+            q[kt + c] = mu * g[k + c] + l[k + c] + c_other * h_o[kt + c]
+        elif kind == 2:
+            g[k + c] = yt * x[k + c]
+            q[kt + c] = mu * g[k + c]
+        elif kind == 3:
+            g[k + c] = yt * x[k + c]
+            q[kt + c] = mu * g[k + c] + c_other * h_o[kt + c]
+        elif kind == 4:
+            l[k + c] = mu * (g[k + c] - h[kt + c])
+        else:
+            l[k + c] = mu * (g[k + c] - h[kt + c]) + l[k + c]
+
+
+@pytest.mark.parametrize("kind", range(6))
+def test_channel_updates_are_numbas_complex_arithmetic(kind: int) -> None:
+    # the 8-channel vector updates of the ADMM against numba's complex64 expressions, bit for bit,
+    # with exact and signed zeros and infinities among the operands (the 0 * x terms of a float
+    # factor made complex decide their results)
+    rng = np.random.default_rng(kind)
+    n, n_ch = 6, 16
+    arrays = []
+    for _ in range(6):
+        a = (rng.standard_normal(n * n_ch) + 1j * rng.standard_normal(n * n_ch)).astype(np.complex64)
+        f = a.view(np.float32)
+        f[rng.integers(0, f.size, 20)] = 0.0
+        f[rng.integers(0, f.size, 20)] = -0.0
+        f[rng.integers(0, f.size, 2)] = np.inf
+        arrays.append(a)
+    x, l, h, h_o, g, q = arrays
+    f32 = np.float32
+    yt, inv_mu, mu, c_other = np.complex64(0.7 - 1.3j), f32(0.1), f32(10.0), f32(0.25)
+    k, kt = 2 * n_ch, 5 * n_ch  # complex offsets of the frequency in the two layouts
+    want = [a.copy() for a in arrays]
+    _updates_scalar(*want, k, kt, n_ch, yt, inv_mu, mu, c_other, kind)
+    got = [a.copy() for a in arrays]
+    _updates_vector(*got, 2 * k, 2 * kt, n_ch, yt, inv_mu, mu, c_other, kind)
+    for w, o in zip(want, got, strict=True):
+        assert w.view(np.uint32).tobytes() == o.view(np.uint32).tobytes()

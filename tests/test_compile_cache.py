@@ -61,9 +61,9 @@ def test_parts_split_the_kernels_by_module() -> None:
 _FIRST_FRAME_AFTER_PRECOMPILE = """
 import gc, sys
 from numba.core.registry import CPUDispatcher
-from adtrack import compile_cache, registry, synthetic
+from adtrack import compile_cache, registry
 names = sys.argv[1].split(",")
-clips = [synthetic.make_sequence(night=night, n_frames=2) for night in (False, True)]
+runs = compile_cache.first_frame_runs()
 def specializations():
     return {(d.py_func.__module__ + "." + d.py_func.__name__, str(sig)) for d in gc.get_objects()
             if isinstance(d, CPUDispatcher) and d.py_func.__module__.startswith("adtrack.")
@@ -71,10 +71,10 @@ def specializations():
 compile_cache._compile(compile_cache._parts(names, 1)[0])
 before = specializations()
 for name in names:
-    for seq in clips:
+    for first, box, second in runs:
         t = registry.create(name)
-        t.init(seq.frame(0), seq.init_box)
-        t.update(seq.frame(1))
+        t.init(first, box)
+        t.update(second)
 print(sorted(specializations() - before))
 """
 

@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 import adtrack
-from adtrack.cf.admm import ADMMSettings, SupportTransform, h_step, train_bacf
+from adtrack.cf import admm
+from adtrack.cf.admm import ADMMSettings, SupportTransform, chain_order, h_step, train_bacf
 from adtrack.cf.fourier import rfft2
 from adtrack.cf.matmul import cmatmul, cmatmul_batched
 from adtrack.cf.sampling import mex_resize, resize_area_uint8
@@ -113,6 +114,71 @@ def test_support_transform_equals_h_step(size: tuple[int, int], support: tuple[i
     np.testing.assert_allclose(got, expected, atol=1e-12 * np.abs(expected).max())
     got32 = SupportTransform(size, support)(q.astype(np.complex64), T / (mu * T + lam))
     np.testing.assert_allclose(got32, expected, atol=1e-5 * np.abs(expected).max())
+
+
+@pytest.mark.parametrize(("size", "support", "channels"), [((40, 40), (13, 4), 42), ((34, 30), (12, 3), 31),
+                                                           ((15, 13), (4, 7), 1), ((20, 20), (8, 8), 9)])
+def test_support_transform_columns_order_equals_its_four_products(
+        size: tuple[int, int], support: tuple[int, int], channels: int) -> None:
+    # columns first: t = inv_x q[r] per row, h = Re(inv_y t) * factor, c = fwd_y h, out = fwd_x c[r]
+    # per row; the compiled chain has the bits of those four products, signed zeros included, in
+    # the standard layout and in its own (W', H, C) one
+    rng = np.random.default_rng(9)
+    q = rfft2(rng.standard_normal(size + (channels,))).astype(np.complex64)
+    if channels > 1:
+        q[..., -1] = 0
+    q[0, 0, 0] = -0.0
+    tr = SupportTransform(size, support, order="columns")
+    assert tr.transposed_layout
+    factor = 1.0 / 3.7
+    (H, Wh, C), sr, sc = q.shape, tr.inv_y.shape[0], tr.inv_x.shape[0]
+    t = cmatmul_batched(tr.inv_x, q)
+    h = cmatmul(tr.inv_y, t.reshape(H, sc * C)).reshape(sr, sc, C)
+    h.imag = 0.0
+    h *= factor
+    c = cmatmul(tr.fwd_y, h.reshape(sr, sc * C)).reshape(H, sc, C)
+    expected = cmatmul_batched(tr.fwd_x, c)
+    assert tr(q, factor).tobytes() == expected.tobytes()
+    q_t = np.ascontiguousarray(q.transpose(1, 0, 2))
+    out_t = tr.transposed(q_t, factor, np.empty((Wh, H, C), np.complex64))
+    assert np.ascontiguousarray(out_t.transpose(1, 0, 2)).tobytes() == expected.tobytes()
+    rows = SupportTransform(size, support)(q, factor)  # the other order: other rounding, same values
+    np.testing.assert_allclose(expected, rows, rtol=0, atol=2e-6 * np.abs(rows).max())
+    with pytest.raises(ValueError):
+        SupportTransform(size, support).transposed(q, factor, np.empty_like(q))
+
+
+def test_chain_order_takes_columns_for_tall_supports() -> None:
+    assert chain_order((13, 4)) == chain_order((10, 6)) == "columns"
+    assert chain_order((8, 7)) == chain_order((8, 8)) == chain_order((4, 13)) == "rows"
+    assert SupportTransform((40, 40), (13, 4), order="auto").order == "columns"
+    with pytest.raises(ValueError):
+        SupportTransform((40, 40), (13, 4), order="diagonal")
+
+
+def test_g_and_q_step_fm_in_the_columns_layout_has_the_same_bits() -> None:
+    # h, h_other and q held as (W', H, C): the same values per frequency, bit for bit
+    rng = np.random.default_rng(10)
+    shape = (12, 7, 42)
+
+    def spec(*s: int) -> np.ndarray:
+        return (rng.standard_normal(s) + 1j * rng.standard_normal(s)).astype(np.complex64)
+
+    xf, h_f, l_f, h_other, g_prev = (spec(*shape) for _ in range(5))
+    yf = spec(*shape[:2])
+    s_xx = admm.sum_xx_c64(xf)
+
+    def t(a: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(a.transpose(1, 0, 2))
+
+    g0, q0, l0 = g_prev.copy(), np.empty_like(xf), l_f.copy()
+    admm.g_and_q_step_fm(xf, yf, h_f, l0, s_xx, 10.0, 84.0, 0.3, h_other, g0, q0, False, 1.0, False)
+    g1, q1, l1 = g_prev.copy(), np.empty((7, 12, 42), np.complex64), l_f.copy()
+    admm.g_and_q_step_fm(xf, yf, t(h_f), l1, s_xx, 10.0, 84.0, 0.3, t(h_other), g1, q1, False, 1.0, False,
+                         hq_transposed=True)
+    assert g1.tobytes() == g0.tobytes() and l1.tobytes() == l0.tobytes() and q1.tobytes() == t(q0).tobytes()
+    with pytest.raises(ValueError):  # the standard layout where the transposed one is declared
+        admm.g_and_q_step_fm(xf, yf, h_f, l1, s_xx, 10.0, 84.0, 0.3, h_other, g1, q0, hq_transposed=True)
 
 
 def test_train_bacf_fast_equals_plain() -> None:

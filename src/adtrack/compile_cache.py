@@ -183,6 +183,19 @@ def ensure_compiled(tracker_name: str) -> None:
             precompile([tracker_name])
 
 
+def first_frame_runs() -> list[tuple]:
+    """(frame 0, box, frame 1) of the runs the manifest is recorded from: the synthetic day and night
+    clips, and the day clip with its box turned on its side (a support wider than tall takes the
+    other order of the H step's products, another kernel)."""
+    from . import synthetic
+
+    clips = [synthetic.make_sequence(night=night, n_frames=2) for night in (False, True)]
+    runs = [(seq.frame(0), tuple(float(v) for v in seq.init_box), seq.frame(1)) for seq in clips]
+    x, y, w, h = runs[0][1]
+    runs.append((runs[0][0], (x + (w - h) / 2, y + (h - w) / 2, h, w), runs[0][2]))
+    return runs
+
+
 def _first_frame_kernels(tracker: str) -> list[dict]:
     """The kernels a cold first frame of ``tracker`` compiles (day and night clips), in call order,
     with their compile seconds (including their callees). Run in a process with an empty cache."""
@@ -190,7 +203,7 @@ def _first_frame_kernels(tracker: str) -> list[dict]:
 
     import numba.core.event as ev
 
-    from . import registry, synthetic
+    from . import registry
 
     found: list[dict] = []
     depth = [0]
@@ -208,12 +221,12 @@ def _first_frame_kernels(tracker: str) -> list[dict]:
             if depth[0] == 0:
                 found[-1]["seconds"] = round(found[-1]["seconds"] + time.perf_counter(), 1)
 
-    clips = [synthetic.make_sequence(night=night, n_frames=2) for night in (False, True)]
+    runs = first_frame_runs()  # rendered before the recorder listens (the night clip is compiled)
     ev.register("numba:compile", Recorder())
-    for seq in clips:
+    for first, box, second in runs:
         t = registry.create(tracker)
-        t.init(seq.frame(0), seq.init_box)
-        t.update(seq.frame(1))
+        t.init(first, box)
+        t.update(second)
     return [e for e in found if e["kernel"].startswith("adtrack.") and _signature(e["signature"])]
 
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..jit import njit
 from .fourier import fft, fft2, ifft, ifft2, irfft, irfft2, rfft, rfft2
-from .lanes import conj_dot2, sq_norm
+from .lanes import conj_dot2_at, g_q_update, g_q_update_other, g_q_zero, g_q_zero_other, l_add, l_set, sq_norm
 from .matmul import SupportChain
 
 
@@ -227,19 +227,33 @@ class SupportCrop:
         return out
 
 
+def chain_order(support_hw: tuple[int, int]) -> str:
+    """The cheaper order of the H step's partial DFTs for a support of (rows, columns): "columns"
+    when the support has clearly fewer columns than rows (at most 4/5 as many; below that the extra
+    moves of its layout cost what it saves, measured), else "rows"."""
+    rows, cols = int(support_hw[0]), int(support_hw[1])
+    return "columns" if 5 * cols <= 4 * rows else "rows"
+
+
 class SupportTransform:
     """:class:`SupportCrop` by partial DFTs: ``rfft2(zero_pad(crop(irfft2(q) * factor)))``.
 
     Only the ``sr x sc`` support survives the crop, so the inverse DFT is evaluated at the support
     rows and columns only and the forward DFT of the support alone, as four small matrix products on
     (H, W//2+1, C) spectra without transposes: ``a = Ay q`` (sr rows), ``h = Re(Ax a)`` per row
-    (sr, sc, C), ``b = Fx h`` (sr, W//2+1, C), ``out = Fy b``. Same result up to float rounding.
+    (sr, sc, C), ``b = Fx h`` (sr, W//2+1, C), ``out = Fy b`` (``order="rows"``), or along the
+    columns first (``order="columns"``: ``Ax`` per row, then ``Ay``; ``Fy``, then ``Fx`` per row),
+    which costs ``sc / sr`` as much. Same result up to float rounding; ``"auto"``: :func:`chain_order`.
     """
 
     def __init__(self, size_hw: tuple[int, int], support_hw: tuple[int, int],
-                 dtype: np.dtype | type = np.complex64) -> None:
+                 dtype: np.dtype | type = np.complex64, order: str = "rows") -> None:
         H, W = int(size_hw[0]), int(size_hw[1])
         rs, cs = support_slices((H, W), support_hw)
+        if order == "auto":
+            order = chain_order((rs.stop - rs.start, cs.stop - cs.start))
+        if order not in ("rows", "columns"):
+            raise ValueError(f"H-step order must be 'rows', 'columns' or 'auto', got {order!r}")
         rows = np.arange(H)[rs].astype(np.float64)
         cols = np.arange(W)[cs].astype(np.float64)
         ky = np.arange(H, dtype=np.float64)
@@ -252,6 +266,7 @@ class SupportTransform:
         cdt = np.dtype(dtype)
         self.size_hw = (H, W)
         self.rows, self.cols = rs, cs
+        self.order = order
         self.inv_y = np.ascontiguousarray(np.exp(2j * np.pi * np.outer(rows, ky) / H) / H, dtype=cdt)
         self.inv_x = np.ascontiguousarray(wk[None, :] * np.exp(2j * np.pi * np.outer(cols, kx) / W) / W,
                                           dtype=cdt)  # (sc, Wh)
@@ -259,12 +274,26 @@ class SupportTransform:
         self.fwd_y = np.ascontiguousarray(np.exp(-2j * np.pi * np.outer(ky, rows) / H), dtype=cdt)  # (H, sr)
         self.dtype = cdt
         if cdt == np.complex64:
-            self._chain = SupportChain(self.inv_y, self.inv_x, self.fwd_x, self.fwd_y)
+            self._chain = SupportChain(self.inv_y, self.inv_x, self.fwd_x, self.fwd_y, order)
+
+    @property
+    def transposed_layout(self) -> bool:
+        """Whether :meth:`transposed` takes (W//2+1, H, C) spectra (the columns order's own layout)."""
+        return self.order == "columns" and self.dtype == np.complex64
+
+    def transposed(self, q_t: np.ndarray, factor: float, out_t: np.ndarray) -> np.ndarray:
+        """The transform of complex64 spectra held in the (W//2+1, H, C) layout, for
+        ``order="columns"`` (no moves in or out: a caller that keeps q and h so saves two passes)."""
+        if not self.transposed_layout:
+            raise ValueError("the transposed layout is the complex64 columns order's")
+        return self._chain(q_t, factor, out_t)
 
     def __call__(self, q: np.ndarray, factor: float, out: np.ndarray | None = None) -> np.ndarray:
         H, Wh, C = q.shape
         sr = self.inv_y.shape[0]
         if self.dtype != np.complex64:  # the plain numpy products (BLAS: bits depend on the CPU)
+            if self.order == "columns":
+                raise ValueError("the columns order is complex64 only")
             a = (self.inv_y @ q.reshape(H, Wh * C)).reshape(sr, Wh, C)
             h = np.matmul(self.inv_x, a)
             h.imag = 0.0
@@ -279,6 +308,11 @@ class SupportTransform:
         # every CPU
         if out is None:
             out = np.empty((H, Wh, C), dtype=self.dtype)
+        if self.order == "columns":
+            res_t = self._chain(np.ascontiguousarray(q.transpose(1, 0, 2)), factor,
+                                np.empty((Wh, H, C), dtype=self.dtype))
+            out[...] = res_t.transpose(1, 0, 2)
+            return out
         return self._chain(np.ascontiguousarray(q), factor, out)
 
 
@@ -286,14 +320,15 @@ _TRANSFORMS: dict[tuple, SupportTransform] = {}
 
 
 def support_transform(size_hw: tuple[int, int], support_hw: tuple[int, int],
-                      dtype: np.dtype | type = np.complex64) -> SupportTransform:
+                      dtype: np.dtype | type = np.complex64, order: str = "rows") -> SupportTransform:
     """A cached :class:`SupportTransform` (the matrices depend only on the sizes)."""
-    key = (int(size_hw[0]), int(size_hw[1]), int(support_hw[0]), int(support_hw[1]), np.dtype(dtype).str)
+    key = (int(size_hw[0]), int(size_hw[1]), int(support_hw[0]), int(support_hw[1]), np.dtype(dtype).str,
+           order)
     tr = _TRANSFORMS.get(key)
     if tr is None:
         if len(_TRANSFORMS) > 64:
             _TRANSFORMS.clear()
-        tr = _TRANSFORMS[key] = SupportTransform(size_hw, support_hw, dtype)
+        tr = _TRANSFORMS[key] = SupportTransform(size_hw, support_hw, dtype, order)
     return tr
 
 
@@ -437,10 +472,13 @@ def l_update(l_f: np.ndarray, g_f: np.ndarray, h_f: np.ndarray, mu: float, zero_
 
 @njit
 def _g_and_q_c64_fm(xf, yf, h_f, l_f, s_xx, mu, T, c_other, h_other, zero_hl, pending, l_mu, l_zero,
-                    g_out, q_out):  # pragma: no cover - numba
+                    hq_t, g_out, q_out):  # pragma: no cover - numba
     # _g_and_q_c64 on flattened frequencies, one reciprocal per frequency, branches hoisted out of
     # the channel loops; pending first applies the previous step's multiplier update
-    # l = l + l_mu (g - h) (l = l_mu (g - h) when l_zero) from the previous g still in g_out
+    # l = l + l_mu (g - h) (l = l_mu (g - h) when l_zero) from the previous g still in g_out.
+    # hq_t: h, h_other and q hold their frequencies column by column, (W', H, C), the layout of the
+    # columns-first H step. The channels' groups of 8 go through the vector updates of .lanes, the
+    # rest (n_ch % 8) through the same complex64 expressions here
     n_rows, n_cols, n_ch = xf.shape
     n = n_rows * n_cols
     x = xf.reshape(n, n_ch)
@@ -459,25 +497,36 @@ def _g_and_q_c64_fm(xf, yf, h_f, l_f, s_xx, mu, T, c_other, h_other, zero_hl, pe
     xv = xf.reshape(-1).view(np.float32)
     lvv = l_f.reshape(-1).view(np.float32)
     hvv = h_f.reshape(-1).view(np.float32)
+    hov = h_other.reshape(-1).view(np.float32)
+    gov = g_out.reshape(-1).view(np.float32)
+    qov = q_out.reshape(-1).view(np.float32)
     c8 = n_ch - n_ch % 8
     for k in range(n):
+        kt = (k % n_cols) * n_rows + k // n_cols if hq_t else k
+        b = 2 * k * n_ch
+        bt = 2 * kt * n_ch
         if pending:
-            for c in range(n_ch):
-                hv = hf[k, c]
+            if l_zero:
+                l_set(gov, hvv, lvv, b, bt, n_ch, l_mu)
+            else:
+                l_add(gov, hvv, lvv, b, bt, n_ch, l_mu)
+            for c in range(c8, n_ch):
+                hv = hf[kt, c]
                 lv = l_mu * (go[k, c] - hv)
                 if not l_zero:
                     lv += lf[k, c]
                 lf[k, c] = lv
         if pending or not zero_hl:
-            lr, li, hr, hi = conj_dot2(xv, lvv, hvv, 2 * k * n_ch, n_ch)
+            lr, li, hr, hi = conj_dot2_at(xv, lvv, hvv, b, bt, n_ch)
             for c in range(c8, n_ch):
-                p = 2 * (k * n_ch + c)
+                p = b + 2 * c
+                pt = bt + 2 * c
                 xr = xv[p]
                 xi = xv[p + 1]
                 lr += xr * lvv[p] + xi * lvv[p + 1]
                 li += xr * lvv[p + 1] - xi * lvv[p]
-                hr += xr * hvv[p] + xi * hvv[p + 1]
-                hi += xr * hvv[p + 1] - xi * hvv[p]
+                hr += xr * hvv[pt] + xi * hvv[pt + 1]
+                hi += xr * hvv[pt + 1] - xi * hvv[pt]
             s_lx = np.complex64(complex(lr, li))
             s_hx = np.complex64(complex(hr, hi))
         else:
@@ -487,35 +536,41 @@ def _g_and_q_c64_fm(xf, yf, h_f, l_f, s_xx, mu, T, c_other, h_other, zero_hl, pe
         y = yv[k]
         coef = (sxx * y * inv_tmu - s_lx * inv_mu + s_hx) * (one / (sxx + tmu))
         yt = y * inv_tmu - coef  # g = yt x (- l/mu + h)
+        yr = yt.real
+        yi = yt.imag
         if zero_hl:
             if use_other:
-                for c in range(n_ch):
+                g_q_zero_other(xv, lvv, hvv, hov, gov, qov, b, bt, n_ch, yr, yi, inv_mu, mu, c_other)
+                for c in range(c8, n_ch):
                     g = yt * x[k, c]
                     go[k, c] = g
-                    qo[k, c] = mu * g + c_other * ho[k, c]
+                    qo[kt, c] = mu * g + c_other * ho[kt, c]
             else:
-                for c in range(n_ch):
+                g_q_zero(xv, lvv, hvv, hov, gov, qov, b, bt, n_ch, yr, yi, inv_mu, mu, c_other)
+                for c in range(c8, n_ch):
                     g = yt * x[k, c]
                     go[k, c] = g
-                    qo[k, c] = mu * g
+                    qo[kt, c] = mu * g
         elif use_other:
-            for c in range(n_ch):
+            g_q_update_other(xv, lvv, hvv, hov, gov, qov, b, bt, n_ch, yr, yi, inv_mu, mu, c_other)
+            for c in range(c8, n_ch):
                 lv = lf[k, c]
-                g = yt * x[k, c] - inv_mu * lv + hf[k, c]
+                g = yt * x[k, c] - inv_mu * lv + hf[kt, c]
                 go[k, c] = g
-                qo[k, c] = mu * g + lv + c_other * ho[k, c]
+                qo[kt, c] = mu * g + lv + c_other * ho[kt, c]
         else:
-            for c in range(n_ch):
+            g_q_update(xv, lvv, hvv, hov, gov, qov, b, bt, n_ch, yr, yi, inv_mu, mu, c_other)
+            for c in range(c8, n_ch):
                 lv = lf[k, c]
-                g = yt * x[k, c] - inv_mu * lv + hf[k, c]
+                g = yt * x[k, c] - inv_mu * lv + hf[kt, c]
                 go[k, c] = g
-                qo[k, c] = mu * g + lv
+                qo[kt, c] = mu * g + lv
 
 
 def g_and_q_step_fm(
     xf: np.ndarray, yf: np.ndarray, h_f: np.ndarray, l_f: np.ndarray, s_xx: np.ndarray, mu: float, T: float,
     c_other: float, h_other: np.ndarray | None, g_out: np.ndarray, q_out: np.ndarray, zero_hl: bool = False,
-    l_mu: float | None = None, l_zero: bool = False,
+    l_mu: float | None = None, l_zero: bool = False, hq_transposed: bool = False,
 ) -> None:
     """:func:`g_and_q_step` reorganised (multiplier update folded in, one reciprocal per frequency):
     equal up to float32 rounding.
@@ -523,14 +578,21 @@ def g_and_q_step_fm(
     All arrays contiguous complex64 (``s_xx`` float32). ``l_mu`` (not None) folds in the multiplier update
     of the filter's previous step first, ``l_f += l_mu (g_out - h_f)`` (``l_f = ...`` when ``l_zero``),
     with ``g_out`` still holding that step's g and ``h_f`` its h: :func:`l_update` without its pass.
+    ``hq_transposed``: ``h_f``, ``h_other`` and ``q_out`` are (W', H, C), the layout of
+    :meth:`SupportTransform.transposed` (the values per frequency are the same bits either way).
     """
     f32 = np.float32
     other = h_other if h_other is not None and c_other != 0.0 else h_f
     pending = l_mu is not None
     if zero_hl and pending:
         raise ValueError("a pending multiplier update needs the previous step's h (zero_hl=False)")
+    n_h, n_w, n_c = xf.shape
+    hq_shape = (n_w, n_h, n_c) if hq_transposed else xf.shape
+    if any(a.shape != hq_shape or not a.flags.c_contiguous for a in (h_f, other, q_out)):
+        raise ValueError(f"h, h_other and q must be C-contiguous {hq_shape} arrays")
     _g_and_q_c64_fm(xf, yf, h_f, l_f, s_xx, f32(mu), f32(T), f32(c_other if h_other is not None else 0.0),
-                    other, bool(zero_hl), pending, f32(l_mu if pending else 0.0), bool(l_zero), g_out, q_out)
+                    other, bool(zero_hl), pending, f32(l_mu if pending else 0.0), bool(l_zero),
+                    bool(hq_transposed), g_out, q_out)
 
 
 @njit

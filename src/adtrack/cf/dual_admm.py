@@ -41,6 +41,9 @@ class DualADMMSettings:
     eta: float = 180.0  # mutual constraint (the paper's mu)
     schedule: Schedule = "reference"
     fix_lm_penalty: bool = False  # departure: update l_m with mu_m instead of the code's mu
+    # the fast path's order of the H step's partial DFTs (admm.SupportTransform): rounding only;
+    # "auto" = the cheaper one for the support's shape (admm.chain_order)
+    h_step_order: Literal["auto", "rows", "columns"] = "auto"
 
 
 class _Filter:
@@ -130,14 +133,18 @@ class _FastFilter:
 
     __slots__ = ("xf", "s_xx", "g", "q", "h", "l", "mu", "lam", "fresh", "pending_l")
 
-    def __init__(self, xf: np.ndarray, mu: float, lam: float, workspace: dict | None, role: str) -> None:
+    def __init__(self, xf: np.ndarray, mu: float, lam: float, workspace: dict | None, role: str,
+                 transposed: bool = False) -> None:
         xf = np.ascontiguousarray(xf)
         self.xf = xf
         self.g = xf  # placeholder: _train_dual_fast allocates g once the schedule is known
-        key = (role, xf.shape, xf.dtype.str)
+        key = (role, xf.shape, xf.dtype.str, transposed)
         bufs = workspace.get(key) if workspace is not None else None
         if bufs is None:
-            bufs = (*(np.empty_like(xf) for _ in range(3)), np.empty(xf.shape[:2], np.float32))
+            # q and h in the H step's layout: (W', H, C) for the columns order
+            hq_shape = (xf.shape[1], xf.shape[0], xf.shape[2]) if transposed else xf.shape
+            bufs = (np.empty(hq_shape, xf.dtype), np.empty(hq_shape, xf.dtype), np.empty_like(xf),
+                    np.empty(xf.shape[:2], np.float32))
             if workspace is not None:
                 workspace[key] = bufs
         self.q, self.h, self.l, s_xx = bufs
@@ -168,10 +175,12 @@ def _train_dual_fast(
     returned, so those cannot change it.
     """
     T = float(size_hw[0] * size_hw[1])
-    transform = admm.support_transform(size_hw, support_hw, np.complex64)
+    transform = admm.support_transform(size_hw, support_hw, np.complex64, s.h_step_order)
+    hq_t = transform.transposed_layout
+    h_step = transform.transposed if hq_t else transform
     yf = np.ascontiguousarray(yf, dtype=np.complex64)
-    ctx = _FastFilter(model_xf, s.mu, s.lam, workspace, "context")
-    tgt = (_FastFilter(model_xf_m, s.mu_target, s.lam_target, workspace, "target")
+    ctx = _FastFilter(model_xf, s.mu, s.lam, workspace, "context", hq_t)
+    tgt = (_FastFilter(model_xf_m, s.mu_target, s.lam_target, workspace, "target", hq_t)
            if model_xf_m is not None else None)
     eta = s.eta
     if tgt is None and eta != 0.0:
@@ -213,10 +222,10 @@ def _train_dual_fast(
         coupled = other is not None and not other.fresh  # a zero h_other adds nothing to q
         l_mu, l_zero = f.pending_l if f.pending_l is not None else (None, False)
         admm.g_and_q_step_fm(f.xf, yf, f.h, f.l, f.s_xx, f.mu, T, eta / T if coupled else 0.0,
-                             other.h if coupled else None, f.g, f.q, f.fresh, l_mu, l_zero)
+                             other.h if coupled else None, f.g, f.q, f.fresh, l_mu, l_zero, hq_t)
         f.pending_l = None
         if need_h:
-            transform(f.q, T / (f.mu * T + eta + f.lam), out=f.h)
+            h_step(f.q, T / (f.mu * T + eta + f.lam), f.h)
         if need_l:  # l += mu (g - h) with this step's g and h, applied by the filter's next G step
             f.pending_l = (f.mu if l_from is None else l_from.mu, f.fresh)
         f.fresh = False

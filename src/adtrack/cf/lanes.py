@@ -1,4 +1,5 @@
-"""Channel sums as explicit 16-lane LLVM vectors, in one fixed order on every CPU.
+"""Channel sums and channel-wise updates as explicit 16-lane LLVM vectors, in one fixed order on
+every CPU.
 
 numba's loops sum a row of channels one after another (a chain of dependent additions) unless
 ``fastmath`` lets LLVM reassociate, and then the order depends on the CPU's vector width. These
@@ -7,6 +8,12 @@ lane-wise partial sums, in ascending order, and the lanes are then added by a fi
 (lanes 0-7 + 8-15, then 0-3 + 4-7, ...). LLVM splits the vectors for narrower CPUs into the same
 per-lane operations, so the bits do not change. Channels past the last multiple of 8 are left to the
 caller (added after, in order).
+
+The updates (:data:`g_q_update` and friends) are elementwise, so their bits never depended on the
+order; they are written as vectors because LLVM does not vectorise numba's complex64 loops. Each
+lane does exactly what numba's complex arithmetic does: ``(a + ib)(c + id) = (ac - bd) + i(ad + bc)``,
+and a float32 factor is first made the complex ``(s + 0i)``, so its products keep the ``0 * x`` terms
+(they decide the sign of a zero and propagate inf/NaN as numba's code does).
 """
 
 from __future__ import annotations
@@ -16,7 +23,8 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-__all__ = ["conj_dot2", "sq_norm"]
+__all__ = ["conj_dot2", "conj_dot2_at", "g_q_update", "g_q_update_other", "g_q_zero", "g_q_zero_other",
+           "l_add", "l_set", "sq_norm"]
 
 _F32_1D = types.Array(types.float32, 1, "C")
 _LANES = 16
@@ -26,6 +34,9 @@ _VF = ir.VectorType(ir.FloatType(), _LANES)
 _PAIR = ir.Constant(ir.VectorType(_I32, _LANES), [t + 1 if t % 2 == 0 else t - 1 for t in range(_LANES)])
 # +1 on the even (x_re * b_im) lanes, -1 on the odd (x_im * b_re) ones: Im(conj(x) b)
 _SIGN = ir.Constant(_VF, [1.0 if t % 2 == 0 else -1.0 for t in range(_LANES)])
+# the even (real) lanes of the first operand and the odd (imaginary) lanes of the second
+_MERGE = ir.Constant(ir.VectorType(_I32, _LANES), [t if t % 2 == 0 else _LANES + t for t in range(_LANES)])
+_ZERO = ir.Constant(_VF, [0.0] * _LANES)
 
 
 def _vptr(builder, base, offset):
@@ -51,27 +62,20 @@ def _group_loop(context, builder, n_ch, offset, body):
         body(builder.add(offset, builder.mul(loop.index, intp_t(_LANES))))
 
 
-@intrinsic
-def conj_dot2(typingctx, x, a, b, offset, n_ch):
-    """``(Re, Im) sum_c conj(x_c) a_c`` and the same for ``b``, over the first ``8 * (n_ch // 8)``
-    complex channels starting at float ``offset`` of 1-D float32 (re, im) views: ``(ar, ai, br, bi)``."""
-    if not (x == _F32_1D and a == _F32_1D and b == _F32_1D):
-        return None
-    if not (isinstance(offset, types.Integer) and isinstance(n_ch, types.Integer)):
-        return None
-    ret = types.UniTuple(types.float32, 4)
-
+def _conj_dot2_codegen(split: bool):
     def codegen(context, builder, signature, args):
         at = signature.args
         xs, as_, bs = (context.make_array(at[n])(context, builder, args[n]).data for n in range(3))
         off = context.cast(builder, args[3], at[3], types.intp)
-        nch = context.cast(builder, args[4], at[4], types.intp)
+        off_b = context.cast(builder, args[4], at[4], types.intp) if split else off
+        nch = context.cast(builder, args[-1], at[-1], types.intp)
         acc = [cgutils.alloca_once_value(builder, ir.Constant(_VF, [0.0] * _LANES)) for _ in range(4)]
+        delta = builder.sub(off_b, off)
 
         def body(o):
             xv = builder.load(_vptr(builder, xs, o), align=4)
             av = builder.load(_vptr(builder, as_, o), align=4)
-            bv = builder.load(_vptr(builder, bs, o), align=4)
+            bv = builder.load(_vptr(builder, bs, builder.add(o, delta)), align=4)
             terms = (builder.fmul(xv, av), builder.fmul(xv, builder.shuffle_vector(av, av, _PAIR)),
                      builder.fmul(xv, bv), builder.fmul(xv, builder.shuffle_vector(bv, bv, _PAIR)))
             for slot, t in zip(acc, terms, strict=True):
@@ -81,9 +85,30 @@ def conj_dot2(typingctx, x, a, b, offset, n_ch):
         signed = (False, True, False, True)  # the imaginary parts: even lanes minus odd lanes
         vals = [_tree(builder, builder.fmul(builder.load(slot), _SIGN) if s else builder.load(slot))
                 for slot, s in zip(acc, signed, strict=True)]
-        return context.make_tuple(builder, ret, vals)
+        return context.make_tuple(builder, signature.return_type, vals)
 
-    return ret(x, a, b, offset, n_ch), codegen
+    return codegen
+
+
+def _dot_args_ok(x, a, b, *ints) -> bool:
+    return x == _F32_1D and a == _F32_1D and b == _F32_1D and all(isinstance(t, types.Integer) for t in ints)
+
+
+@intrinsic
+def conj_dot2(typingctx, x, a, b, offset, n_ch):
+    """``(Re, Im) sum_c conj(x_c) a_c`` and the same for ``b``, over the first ``8 * (n_ch // 8)``
+    complex channels starting at float ``offset`` of 1-D float32 (re, im) views: ``(ar, ai, br, bi)``."""
+    if not _dot_args_ok(x, a, b, offset, n_ch):
+        return None
+    return types.UniTuple(types.float32, 4)(x, a, b, offset, n_ch), _conj_dot2_codegen(False)
+
+
+@intrinsic
+def conj_dot2_at(typingctx, x, a, b, offset, offset_b, n_ch):
+    """:func:`conj_dot2` with ``b``'s channels at float ``offset_b`` (``b`` in another layout)."""
+    if not _dot_args_ok(x, a, b, offset, offset_b, n_ch):
+        return None
+    return types.UniTuple(types.float32, 4)(x, a, b, offset, offset_b, n_ch), _conj_dot2_codegen(True)
 
 
 @intrinsic
@@ -108,3 +133,110 @@ def sq_norm(typingctx, x, offset, n_ch):
         return _tree(builder, builder.load(acc))
 
     return types.float32(x, offset, n_ch), codegen
+
+
+def _splat(builder, s):
+    v = builder.insert_element(ir.Constant(_VF, ir.Undefined), s, ir.Constant(_I32, 0))
+    return builder.shuffle_vector(v, v, ir.Constant(ir.VectorType(_I32, _LANES), [0] * _LANES))
+
+
+def _cmul(builder, sr, si, v):
+    """numba's complex64 product ``(sr + i si) v`` of splat scalars and 8 complex lanes."""
+    p = builder.fmul(sr, v)
+    q = builder.fmul(si, builder.shuffle_vector(v, v, _PAIR))
+    return builder.shuffle_vector(builder.fsub(p, q), builder.fadd(p, q), _MERGE)
+
+
+def _scalar(context, builder, signature, args, n):
+    return _splat(builder, context.cast(builder, args[n], signature.args[n], types.float32))
+
+
+def _intp(context, builder, signature, args, *ns):
+    return tuple(context.cast(builder, args[n], signature.args[n], types.intp) for n in ns)
+
+
+def _arrays(context, builder, signature, args, count):
+    return [context.make_array(signature.args[n])(context, builder, args[n]).data for n in range(count)]
+
+
+def _g_q_intrinsic(name: str, with_l: bool, with_other: bool):
+    """The ADMM's G step and H-step input for the 8-channel groups of one frequency (see
+    :func:`adtrack.cf.admm.g_and_q_step_fm`): ``g = yt x - l / mu + h`` and ``q = mu g + l + c h_o``
+    (without the ``l``, ``h`` terms when ``with_l`` is false, without ``c h_o`` when ``with_other``
+    is false), each operation in numba's order. ``x``, ``l``, ``g`` at float ``offset``; ``h``,
+    ``h_o``, ``q`` at ``offset_t`` (the H step's layout)."""
+
+    def typer(typingctx, x, l, h, h_o, g, q, offset, offset_t, n_ch, yt_re, yt_im, inv_mu, mu, c_other):
+        if not all(a == _F32_1D for a in (x, l, h, h_o, g, q)):
+            return None
+
+        def codegen(context, builder, signature, args):
+            xs, ls, hs, hos, gs, qs = _arrays(context, builder, signature, args, 6)
+            off, off_t, nch = _intp(context, builder, signature, args, 6, 7, 8)
+            yr, yi, im, m, co = (_scalar(context, builder, signature, args, n) for n in range(9, 14))
+            delta = builder.sub(off_t, off)
+
+            def body(o):
+                ot = builder.add(o, delta)
+                gv = _cmul(builder, yr, yi, builder.load(_vptr(builder, xs, o), align=4))
+                if with_l:
+                    lv = builder.load(_vptr(builder, ls, o), align=4)
+                    hv = builder.load(_vptr(builder, hs, ot), align=4)
+                    gv = builder.fadd(builder.fsub(gv, _cmul(builder, im, _ZERO, lv)), hv)
+                qv = _cmul(builder, m, _ZERO, gv)
+                if with_l:
+                    qv = builder.fadd(qv, lv)
+                if with_other:
+                    hov = builder.load(_vptr(builder, hos, ot), align=4)
+                    qv = builder.fadd(qv, _cmul(builder, co, _ZERO, hov))
+                builder.store(gv, _vptr(builder, gs, o), align=4)
+                builder.store(qv, _vptr(builder, qs, ot), align=4)
+
+            _group_loop(context, builder, nch, off, body)
+            return context.get_dummy_value()
+
+        return (types.none(x, l, h, h_o, g, q, offset, offset_t, n_ch, yt_re, yt_im, inv_mu, mu, c_other),
+                codegen)
+
+    typer.__name__ = typer.__qualname__ = name
+    return intrinsic(typer)
+
+
+def _l_intrinsic(name: str, accumulate: bool):
+    """The multiplier update ``l = l_mu (g - h) (+ l)`` of the 8-channel groups of one frequency
+    (``g``, ``l`` at float ``offset``, ``h`` at ``offset_t``)."""
+
+    def typer(typingctx, g, h, l, offset, offset_t, n_ch, l_mu):
+        if not all(a == _F32_1D for a in (g, h, l)):
+            return None
+
+        def codegen(context, builder, signature, args):
+            gs, hs, ls = _arrays(context, builder, signature, args, 3)
+            off, off_t, nch = _intp(context, builder, signature, args, 3, 4, 5)
+            lm = _scalar(context, builder, signature, args, 6)
+            delta = builder.sub(off_t, off)
+
+            def body(o):
+                d = builder.fsub(builder.load(_vptr(builder, gs, o), align=4),
+                                 builder.load(_vptr(builder, hs, builder.add(o, delta)), align=4))
+                lv = _cmul(builder, lm, _ZERO, d)
+                lp = _vptr(builder, ls, o)
+                if accumulate:
+                    lv = builder.fadd(lv, builder.load(lp, align=4))
+                builder.store(lv, lp, align=4)
+
+            _group_loop(context, builder, nch, off, body)
+            return context.get_dummy_value()
+
+        return types.none(g, h, l, offset, offset_t, n_ch, l_mu), codegen
+
+    typer.__name__ = typer.__qualname__ = name
+    return intrinsic(typer)
+
+
+g_q_update = _g_q_intrinsic("g_q_update", with_l=True, with_other=False)
+g_q_update_other = _g_q_intrinsic("g_q_update_other", with_l=True, with_other=True)
+g_q_zero = _g_q_intrinsic("g_q_zero", with_l=False, with_other=False)
+g_q_zero_other = _g_q_intrinsic("g_q_zero_other", with_l=False, with_other=True)
+l_set = _l_intrinsic("l_set", accumulate=False)
+l_add = _l_intrinsic("l_add", accumulate=True)

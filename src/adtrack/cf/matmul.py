@@ -244,6 +244,47 @@ def _support_chain(iy_re, iy_im, q, ix_re, ix_im, fx_re, fx_im, fy_re, fy_im, fa
 
 
 @njit
+def _support_chain_cols(ix_re, ix_im, qt, iy_re, iy_im, fy_re, fy_im, fx_re, fx_im, factor, out_t
+                        ):  # pragma: no cover - numba
+    # the H step's products in the other separable order (columns first), on float32 (re, im) views
+    # of q and out in the (Wh, H, C) layout: t = inv_x @ q[r] for every row r at once, u = inv_y @ t,
+    # h = Re(u) * factor (the bits of numpy's ``h.imag = 0; h *= factor``), c = fwd_y @ h (h real: re
+    # and im by real products), out[r] = fwd_x @ c[r] for every row at once, each with the bits of
+    # cmatmul / cmatmul_batched. t and c are moved between (sc, H, C) and (H, sc, C) so that every
+    # product is one (M, K) x (K, N) block of tiles
+    n_sc, n_wh = ix_re.shape
+    n_sr = iy_re.shape[0]
+    n_h = fy_re.shape[0]
+    w2 = qt.shape[1] // n_h  # 2 C floats
+    n_c = w2 // 2
+    t = np.empty((n_sc, n_h * w2), np.float32)
+    _tiled(ix_re, ix_im, qt, t)
+    tt = np.empty((n_h, n_sc * w2), np.float32)
+    for s in range(n_sc):
+        for r in range(n_h):
+            for x in range(w2):
+                tt[r, s * w2 + x] = t[s, r * w2 + x]
+    u = np.empty((n_sr, n_sc * w2), np.float32)
+    _tiled(iy_re, iy_im, tt, u)
+    h = np.empty((n_sr, n_sc * n_c), np.float32)
+    for r in range(n_sr):
+        for j in range(n_sc * n_c):
+            h[r, j] = u[r, 2 * j] * factor
+    empty = np.empty((0, 0), np.float32)
+    c_re = np.empty((n_h, n_sc * n_c), np.float32)
+    c_im = np.empty((n_h, n_sc * n_c), np.float32)
+    _tiled(fy_re, empty, h, c_re)
+    _tiled(fy_im, empty, h, c_im)
+    c = np.empty((n_sc, n_h * w2), np.float32)
+    for s in range(n_sc):
+        for r in range(n_h):
+            for x in range(n_c):
+                c[s, r * w2 + 2 * x] = c_re[r, s * n_c + x]
+                c[s, r * w2 + 2 * x + 1] = c_im[r, s * n_c + x]
+    _tiled(fx_re, fx_im, c, out_t)
+
+
+@njit
 def _real_part_scaled(a_re, a_im, b, factor, out):  # pragma: no cover - numba
     """``out = Re(a @ b) * factor`` (real, (M, N)) for (K, 2N) rows of (re, im) pairs: each real part
     accumulated exactly as :func:`_accumulate` and the tiles do (``(acc + a_re b_re) + a_im (-b_im)``
@@ -289,29 +330,46 @@ def _planes(m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 class SupportChain:
-    """``Fy (Re(Ax (Ay q)) * factor) Fx``-style chains of complex64 products in one compiled call:
-    ``a = inv_y @ q`` (rows), ``h = inv_x @ a[s]`` per row, ``h = Re(h) * factor``, ``b = fwd_x @ h[s]``,
-    ``out = fwd_y @ b``: the same bits as those four :func:`cmatmul` / :func:`cmatmul_batched` calls
-    and numpy's ``h.imag = 0; h *= factor`` between them, without their per-call overhead."""
+    """``Fy (Re(Ax (Ay q)) * factor) Fx``-style chains of complex64 products in one compiled call.
 
-    def __init__(self, inv_y: np.ndarray, inv_x: np.ndarray, fwd_x: np.ndarray, fwd_y: np.ndarray) -> None:
+    ``order="rows"``, on (H, Wh, C) spectra: ``a = inv_y @ q`` (rows), ``h = inv_x @ a[s]`` per row,
+    ``h = Re(h) * factor``, ``b = fwd_x @ h[s]``, ``out = fwd_y @ b``. ``order="columns"``, on spectra
+    in the (Wh, H, C) layout: ``t = inv_x @ q[r]`` per row, ``h = Re(inv_y @ t) * factor``,
+    ``c = fwd_y @ h``, ``out = fwd_x @ c[r]`` per row. Either way the same bits as those four
+    :func:`cmatmul` / :func:`cmatmul_batched` calls and numpy's ``h.imag = 0; h *= factor`` between
+    them, without their per-call overhead. The two orders round differently; the first costs about
+    ``sr``, the second about ``sc`` complex products per frequency and channel (the support's rows
+    and columns)."""
+
+    def __init__(self, inv_y: np.ndarray, inv_x: np.ndarray, fwd_x: np.ndarray, fwd_y: np.ndarray,
+                 order: str = "rows") -> None:
+        if order not in ("rows", "columns"):
+            raise ValueError(f"support chain order must be 'rows' or 'columns', got {order!r}")
+        self.order = order
         self._mats = (*_planes(inv_y), *_planes(inv_x), *_planes(fwd_x), *_planes(fwd_y))
         self._sr, self._sc, self._wh, self._h = inv_y.shape[0], inv_x.shape[0], inv_x.shape[1], fwd_y.shape[0]
 
     def __call__(self, q: np.ndarray, factor: float, out: np.ndarray) -> np.ndarray:
-        """``q`` (H, Wh, C) and ``out`` (H, Wh, C) C-contiguous complex64; returns ``out``."""
-        n_h, n_wh, n_c = q.shape
+        """``q`` and ``out`` C-contiguous complex64, (H, Wh, C) (``order="rows"``) or (Wh, H, C)
+        (``order="columns"``); returns ``out``."""
+        cols = self.order == "columns"
+        lead = (self._wh, self._h) if cols else (self._h, self._wh)
         if (q.dtype != np.complex64 or out.dtype != np.complex64 or out.shape != q.shape
-                or not q.flags.c_contiguous or not out.flags.c_contiguous
-                or (n_h, n_wh) != (self._h, self._wh)):
-            raise ValueError(f"support chain needs C-contiguous complex64 ({self._h}, {self._wh}, C) arrays, "
+                or not q.flags.c_contiguous or not out.flags.c_contiguous or q.shape[:2] != lead):
+            raise ValueError(f"support chain needs C-contiguous complex64 ({lead[0]}, {lead[1]}, C) arrays, "
                              f"got {q.dtype} {q.shape} and {out.dtype} {out.shape}")
         iy_re, iy_im, ix_re, ix_im, fx_re, fx_im, fy_re, fy_im = self._mats
-        a = np.empty((self._sr, n_wh, 2 * n_c), np.float32)
+        qv = q.view(np.float32).reshape(lead[0], -1)
+        ov = out.view(np.float32).reshape(lead[0], -1)
+        f = np.float32(factor)
+        if cols:
+            _support_chain_cols(ix_re, ix_im, qv, iy_re, iy_im, fy_re, fy_im, fx_re, fx_im, f, ov)
+            return out
+        n_c = q.shape[2]
+        a = np.empty((self._sr, self._wh, 2 * n_c), np.float32)
         h = np.empty((self._sr, self._sc, n_c), np.float32)  # real: Re(h) * factor
-        b = np.empty((self._sr, n_wh, 2 * n_c), np.float32)
-        _support_chain(iy_re, iy_im, q.view(np.float32).reshape(n_h, -1), ix_re, ix_im, fx_re, fx_im,
-                       fy_re, fy_im, np.float32(factor), a, h, b, out.view(np.float32).reshape(n_h, -1))
+        b = np.empty((self._sr, self._wh, 2 * n_c), np.float32)
+        _support_chain(iy_re, iy_im, qv, ix_re, ix_im, fx_re, fx_im, fy_re, fy_im, f, a, h, b, ov)
         return out
 
 

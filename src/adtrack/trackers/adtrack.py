@@ -115,6 +115,9 @@ class ADTrackConfig:
     scale_reextract_update: bool = False  # True = departure: fresh update sample, not shift_sample_scale.m
     # ours: fused / batched kernels; False = the plain numpy reference of the same maths (same boxes)
     fast: bool = True
+    # ours, fast path: the order of the H step's partial DFTs (rounding only); "auto" = the cheaper
+    # for the support's shape (cf.admm.chain_order: columns first for supports taller than wide)
+    h_step_order: Literal["auto", "rows", "columns"] = "auto"
     # patch resampling: "opencv24" = OpenCV 2.4.2's arithmetic, as the reference mexResize
     # (utils/mexResize.cpp); "opencv" = departure, the installed cv2
     resize: ResizeBackend = "opencv24"
@@ -124,6 +127,8 @@ class ADTrackConfig:
             raise ConfigError(f"mode must be 'auto', 'day' or 'night', got {self.mode!r}")
         if self.schedule not in ("reference", "paper"):
             raise ConfigError(f"schedule must be 'reference' or 'paper', got {self.schedule!r}")
+        if self.h_step_order not in ("auto", "rows", "columns"):
+            raise ConfigError(f"h_step_order must be 'auto', 'rows' or 'columns', got {self.h_step_order!r}")
         for name in ("day", "night"):
             if not isinstance(getattr(self, name), ModeParams):
                 raise ConfigError(f"{name} must be ModeParams (override it with a dict of fields)")
@@ -194,7 +199,7 @@ class ADTrack(Tracker):
             iterations=c.admm_iterations, iterations_target=c.admm_iterations_target,
             lam=c.admm_lambda, lam_target=c.admm_lambda_target, mu=c.admm_mu, mu_target=c.admm_mu_target,
             beta=c.admm_beta, mu_max=c.admm_mu_max, eta=self._eta, schedule=c.schedule,
-            fix_lm_penalty=c.fix_lm_penalty,
+            fix_lm_penalty=c.fix_lm_penalty, h_step_order=c.h_step_order,
         )
         self._velocity = np.zeros(2)
         # the one choice of implementation: every per-frame step goes through it
