@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from adtrack.cf import ScaleFilter, ScaleFilterConfig, hann
+from adtrack.cf.scale_plain import PlainScaleSteps
 from adtrack.errors import ConfigError
 
 
@@ -94,6 +95,16 @@ def test_reference_shift_update() -> None:
     f.update(img, pos, 1.0)
     f.detect(img, pos, 1.0)
     f.update(img, pos, 1.0)  # uses the shifted detection sample
+
+
+@pytest.mark.parametrize("shift", [-16, -3, -1, 1, 2, 16])
+def test_shifted_columns_kernel_equals_the_numpy_expression(shift: int) -> None:
+    f = _filter(update_sample="shift")
+    xs = np.random.default_rng(abs(shift)).standard_normal((62, 33)).astype(np.float32)
+    xs[0, :] = -0.0
+    fast = f._steps.shift_columns(xs, shift)
+    plain = PlainScaleSteps.shift_columns(f._steps, xs, shift)
+    assert fast.dtype == plain.dtype == np.float32 and fast.tobytes() == plain.tobytes()
 
 
 def test_zero_sample_outside_frame_and_config_errors() -> None:

@@ -124,6 +124,13 @@ class FastScaleSteps(PlainScaleSteps):
                 return np.asarray(f.features(resized), dtype=np.float32).reshape(-1)
         return super().raw_scale_column(image, pos, factor)
 
+    def shift_columns(self, xs: np.ndarray, shift: int) -> np.ndarray:
+        if xs.dtype != np.float32 or self._f.window.dtype != np.float32:
+            return super().shift_columns(xs, shift)
+        out = np.empty_like(xs)
+        _shift_columns_kernel(np.ascontiguousarray(xs), self._f.window, shift, out)
+        return out
+
     def half_spectrum(self, xs: np.ndarray) -> np.ndarray:
         """The (D, n//2 + 1) complex64 half spectrum of the real (D, n) float32 sample along the scales
         (a fixed-order product: :mod:`.matmul`)."""
@@ -155,6 +162,19 @@ class FastScaleSteps(PlainScaleSteps):
         lr = f.config.learning_rate
         half = self.half_spectrum(xs)
         _scale_blend_kernel(f.sf_num, f.sf_den, half, f.ysf, np.float32(1 - lr), np.float32(lr))
+
+
+@njit
+def _shift_columns_kernel(xs, win, shift, out):  # pragma: no cover - numba
+    # PlainScaleSteps.shift_columns row by row: the same float32 operations (win + 1e-5 rounded to
+    # float32, as numpy takes a Python float next to float32), without the column gathers
+    n_d, n = xs.shape
+    eps = np.float32(1e-5)
+    zero = np.float32(0.0)
+    for d in range(n_d):
+        for j in range(n):
+            src = j + shift
+            out[d, j] = xs[d, src] / (win[src] + eps) * win[j] if 0 <= src < n else zero
 
 
 @njit

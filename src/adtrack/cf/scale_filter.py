@@ -173,15 +173,11 @@ class ScaleFilter:
         shift = index + 1 - math.ceil(n / 2)
         if shift == 0:
             return xs.copy()
-        out = np.zeros_like(xs)
+        out = self._steps.shift_columns(xs, shift)
         if shift > 0:
-            j = np.arange(n - shift)
-            out[:, j] = xs[:, j + shift] / (win[j + shift] + 1e-5) * win[j]
             for i in range(n - shift, n):
                 out[:, i] = self._steps.raw_scale_column(image, pos, factors[i]) * win[i]
         else:
-            j = np.arange(n + shift)
-            out[:, j - shift] = xs[:, j] / (win[j] + 1e-5) * win[j - shift]
             for i in range(-shift):
                 # ADTrack's reference: no window
                 column = self._steps.raw_scale_column(image, pos, factors[i])

@@ -63,6 +63,20 @@ class PlainScaleSteps:
         patch_sz = np.maximum(np.floor(f.base_target_sz * factor), 2).astype(int)
         return self.describe(crop(image, pos, patch_sz))
 
+    def shift_columns(self, xs: np.ndarray, shift: int) -> np.ndarray:
+        """``shift_sample_scale``'s reused columns: column ``j`` of ``xs`` moved to ``j - shift`` and
+        re-windowed, ``xs[:, j] / (win[j] + 1e-5) * win[j - shift]``; the columns it leaves are 0."""
+        n = xs.shape[1]
+        win = self._f.window
+        out = np.zeros_like(xs)
+        if shift > 0:
+            j = np.arange(n - shift)
+            out[:, j] = xs[:, j + shift] / (win[j + shift] + 1e-5) * win[j]
+        else:
+            j = np.arange(n + shift)
+            out[:, j - shift] = xs[:, j] / (win[j] + 1e-5) * win[j - shift]
+        return out
+
     def spectrum(self, xs: np.ndarray) -> np.ndarray:
         """``fft(xs, [], 2)``: (D, num_scales) complex64."""
         return fft(xs, axis=1)
