@@ -155,3 +155,58 @@ def test_channel_updates_are_numbas_complex_arithmetic(kind: int) -> None:
     _updates_vector(*got, 2 * k, 2 * kt, n_ch, yt, inv_mu, mu, c_other, kind)
     for w, o in zip(want, got, strict=True):
         assert w.view(np.uint32).tobytes() == o.view(np.uint32).tobytes()
+
+
+@numba.njit
+def _blend_scalar(sf_num, sf_den, half, ysf, a, b):
+    # the scale model update as numba's complex64 loops compute it (the specification of the vectors)
+    n_d, n_s = sf_num.shape
+    n_half = half.shape[1]
+    den = np.zeros(n_s, dtype=np.float32)
+    for d in range(n_d):
+        for s in range(n_s):
+            v = half[d, s] if s < n_half else half[d, n_s - s].conjugate()
+            sf_num[d, s] = a * sf_num[d, s] + b * (ysf[s] * v.conjugate())
+            den[s] += v.real * v.real + v.imag * v.imag
+    for s in range(n_s):
+        sf_den[s] = a * sf_den[s] + b * den[s]
+
+
+@numba.njit
+def _num_scalar(sf_num, xsf, out):
+    n_d, n_s = xsf.shape
+    for s in range(n_s):
+        out[s] = 0
+    for d in range(n_d):
+        for s in range(n_s):
+            out[s] += sf_num[d, s] * xsf[d, s]
+
+
+@pytest.mark.parametrize(("n_d", "n_scales"), [(992, 33), (40, 17), (25, 32), (9, 7)])
+def test_scale_kernels_are_numbas_complex_loops(n_d: int, n_scales: int) -> None:
+    from adtrack.cf.scale_fast import _scale_blend_kernel, _scale_num_kernel
+
+    rng = np.random.default_rng(n_scales)
+
+    def spec(*shape: int) -> np.ndarray:
+        a = (rng.standard_normal(shape) + 1j * rng.standard_normal(shape)).astype(np.complex64)
+        f = a.reshape(-1).view(np.float32)
+        f[rng.integers(0, f.size, max(f.size // 15, 1))] = 0.0
+        f[rng.integers(0, f.size, max(f.size // 15, 1))] = -0.0
+        return a
+
+    sf_num, half, ysf = spec(n_d, n_scales), spec(n_d, n_scales // 2 + 1), spec(n_scales)
+    half.reshape(-1).view(np.float32)[5] = np.inf
+    sf_den = np.abs(rng.standard_normal(n_scales)).astype(np.float32)
+    a, b = np.float32(0.977), np.float32(0.023)
+    want = (sf_num.copy(), sf_den.copy())
+    _blend_scalar(*want, half, ysf, a, b)
+    got = (sf_num.copy(), sf_den.copy())
+    _scale_blend_kernel(*got, half, ysf, a, b)
+    assert all(w.tobytes() == g.tobytes() for w, g in zip(want, got, strict=True))
+    want_num = np.empty(n_scales, np.complex64)
+    got_num = np.empty(n_scales, np.complex64)
+    _num_scalar(sf_num, half, want_num)
+    _scale_num_kernel(sf_num, half, got_num)
+    n_half = half.shape[1]
+    assert want_num[:n_half].tobytes() == got_num[:n_half].tobytes()

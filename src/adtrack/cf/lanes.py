@@ -23,8 +23,8 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-__all__ = ["conj_dot2", "conj_dot2_at", "g_q_update", "g_q_update_other", "g_q_zero", "g_q_zero_other",
-           "l_add", "l_set", "sq_norm"]
+__all__ = ["blend_conj", "blend_mirrored", "cmul_add", "conj_dot2", "conj_dot2_at", "g_q_update",
+           "g_q_update_other", "g_q_zero", "g_q_zero_other", "l_add", "l_set", "sq_norm"]
 
 _F32_1D = types.Array(types.float32, 1, "C")
 _LANES = 16
@@ -240,3 +240,87 @@ g_q_zero = _g_q_intrinsic("g_q_zero", with_l=False, with_other=False)
 g_q_zero_other = _g_q_intrinsic("g_q_zero_other", with_l=False, with_other=True)
 l_set = _l_intrinsic("l_set", accumulate=False)
 l_add = _l_intrinsic("l_add", accumulate=True)
+
+
+# -- the scale filter's per-frequency updates (cf.scale_fast) ---------------------------------------
+_I8 = ir.VectorType(_I32, _LANES // 2)
+_REAL_DUP = ir.Constant(ir.VectorType(_I32, _LANES), [t - t % 2 for t in range(_LANES)])
+_IMAG_DUP = ir.Constant(ir.VectorType(_I32, _LANES), [t - t % 2 + 1 for t in range(_LANES)])
+_EVEN = ir.Constant(_I8, list(range(0, _LANES, 2)))
+_ODD = ir.Constant(_I8, list(range(1, _LANES, 2)))
+# the 8 complex lanes in reverse order, each (re, im) pair kept
+_REVERSE = ir.Constant(ir.VectorType(_I32, _LANES), [_LANES - 2 - t + 2 * (t % 2) for t in range(_LANES)])
+# (re, -im): the second operand is the negated vector
+_CONJ = ir.Constant(ir.VectorType(_I32, _LANES), [t if t % 2 == 0 else _LANES + t for t in range(_LANES)])
+_VF8 = ir.VectorType(ir.FloatType(), _LANES // 2)
+
+
+def _cmul_lanes(builder, a, x):
+    """numba's complex64 product of 8 complex lanes by 8: ``(ar xr - ai xi) + i (ar xi + ai xr)``."""
+    p = builder.fmul(builder.shuffle_vector(a, a, _REAL_DUP), x)
+    q = builder.fmul(builder.shuffle_vector(a, a, _IMAG_DUP), builder.shuffle_vector(x, x, _PAIR))
+    return builder.shuffle_vector(builder.fsub(p, q), builder.fadd(p, q), _MERGE)
+
+
+def _ptr8(builder, base, offset):
+    return builder.bitcast(builder.gep(base, [offset]), _VF8.as_pointer())
+
+
+@intrinsic
+def cmul_add(typingctx, out, a, x, out_offset, a_offset, x_offset):
+    """``out += a * x`` for 8 complex lanes of 1-D float32 (re, im) views at the given float offsets,
+    with numba's complex64 product and sum (``out[s] += a[s] * x[s]``)."""
+    if not all(t == _F32_1D for t in (out, a, x)):
+        return None
+
+    def codegen(context, builder, signature, args):
+        os_, as_, xs = _arrays(context, builder, signature, args, 3)
+        oo, ao, xo = _intp(context, builder, signature, args, 3, 4, 5)
+        op = _vptr(builder, os_, oo)
+        prod = _cmul_lanes(builder, builder.load(_vptr(builder, as_, ao), align=4),
+                           builder.load(_vptr(builder, xs, xo), align=4))
+        builder.store(builder.fadd(builder.load(op, align=4), prod), op, align=4)
+        return context.get_dummy_value()
+
+    return types.none(out, a, x, out_offset, a_offset, x_offset), codegen
+
+
+def _blend_intrinsic(name: str, mirrored: bool):
+    """The scale model update of 8 scales of one row, as :func:`adtrack.cf.scale_fast._scale_blend_kernel`
+    computes it: ``sf = a sf + b (ysf w)`` with ``w = conj(v)`` the conjugated sample spectrum, and
+    ``den += |v|^2`` (``re^2 + im^2``, 8 float32 lanes). ``mirrored``: the scales past the half
+    spectrum, ``v = conj(half[n - s])``, so ``w`` is 8 half-spectrum values loaded from the lowest
+    ``n - s`` up and taken in reverse order; else ``w = conj(half[s])``."""
+
+    def typer(typingctx, sf, half, ysf, den, sf_offset, h_offset, y_offset, den_offset, a, b):
+        if not all(t == _F32_1D for t in (sf, half, ysf, den)):
+            return None
+
+        def codegen(context, builder, signature, args):
+            ss, hs, ys, ds = _arrays(context, builder, signature, args, 4)
+            so, ho, yo, do = _intp(context, builder, signature, args, 4, 5, 6, 7)
+            va, vb = (_scalar(context, builder, signature, args, n) for n in (8, 9))
+            v = builder.load(_vptr(builder, hs, ho), align=4)
+            if mirrored:
+                w = builder.shuffle_vector(v, v, _REVERSE)
+            else:
+                w = builder.shuffle_vector(v, builder.fneg(v), _CONJ)
+            sp = _vptr(builder, ss, so)
+            t2 = _cmul_lanes(builder, builder.load(_vptr(builder, ys, yo), align=4), w)
+            new = builder.fadd(_cmul(builder, va, _ZERO, builder.load(sp, align=4)),
+                               _cmul(builder, vb, _ZERO, t2))
+            builder.store(new, sp, align=4)
+            sq = builder.fmul(w, w)
+            pairs = builder.fadd(builder.shuffle_vector(sq, sq, _EVEN), builder.shuffle_vector(sq, sq, _ODD))
+            dp = _ptr8(builder, ds, do)
+            builder.store(builder.fadd(builder.load(dp, align=4), pairs), dp, align=4)
+            return context.get_dummy_value()
+
+        return types.none(sf, half, ysf, den, sf_offset, h_offset, y_offset, den_offset, a, b), codegen
+
+    typer.__name__ = typer.__qualname__ = name
+    return intrinsic(typer)
+
+
+blend_conj = _blend_intrinsic("blend_conj", mirrored=False)
+blend_mirrored = _blend_intrinsic("blend_mirrored", mirrored=True)

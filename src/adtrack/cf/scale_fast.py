@@ -16,6 +16,7 @@ import numpy as np
 
 from ..features.fhog import fhog_stack
 from ..jit import njit
+from .lanes import blend_conj, blend_mirrored, cmul_add
 from .matmul import matmul
 from .resize_cv24 import resize_cv24_crop, resize_cv24_many
 from .sampling import _resize_area_many, area_scales, crop, mex_resize
@@ -179,25 +180,51 @@ def _shift_columns_kernel(xs, win, shift, out):  # pragma: no cover - numba
 
 @njit
 def _scale_num_kernel(sf_num, xsf, out):  # pragma: no cover - numba
-    # out[s] = sum_d sf_num[d, s] xsf[d, s] for the xsf.shape[1] first columns, summed in d order
+    # out[s] = sum_d sf_num[d, s] xsf[d, s] for the xsf.shape[1] first columns, summed in d order:
+    # groups of 8 columns as vectors (cf.lanes.cmul_add, numba's complex64 product and sum per lane),
+    # the rest as here
     n_d, n_s = xsf.shape
+    n_full = sf_num.shape[1]
     for s in range(n_s):
         out[s] = 0
+    ov = out.view(np.float32)
+    sv = sf_num.reshape(-1).view(np.float32)
+    xv = xsf.reshape(-1).view(np.float32)
+    g = n_s - n_s % 8
     for d in range(n_d):
-        for s in range(n_s):
+        for s in range(0, g, 8):
+            cmul_add(ov, sv, xv, 2 * s, 2 * (d * n_full + s), 2 * (d * n_s + s))
+        for s in range(g, n_s):
             out[s] += sf_num[d, s] * xsf[d, s]
 
 
 @njit
 def _scale_blend_kernel(sf_num, sf_den, half, ysf, a, b):  # pragma: no cover - numba
     # sf_num = a sf_num + b ysf conj(xsf); sf_den = a sf_den + b sum_d |xsf|^2, in place, from the
-    # half spectrum of the real sample: xsf[:, s] = half[:, s], or conj(half[:, n - s]) past the half
+    # half spectrum of the real sample: xsf[:, s] = half[:, s], or conj(half[:, n - s]) past the half.
+    # Groups of 8 scales as vectors (cf.lanes.blend_conj / blend_mirrored: the same complex64
+    # operations per lane), the rest as here
     n_d, n_s = sf_num.shape
     n_half = half.shape[1]
     den = np.zeros(n_s, dtype=np.float32)
+    sv = sf_num.reshape(-1).view(np.float32)
+    hv = half.reshape(-1).view(np.float32)
+    yv = ysf.view(np.float32)
+    g1 = n_half - n_half % 8  # scales [0, g1): groups read from the half spectrum
+    g2 = n_half + (n_s - n_half) // 8 * 8  # scales [n_half, g2): groups of mirrored frequencies
     for d in range(n_d):
-        for s in range(n_s):
-            v = half[d, s] if s < n_half else half[d, n_s - s].conjugate()
+        so = 2 * d * n_s
+        ho = 2 * d * n_half
+        for s in range(0, g1, 8):
+            blend_conj(sv, hv, yv, den, so + 2 * s, ho + 2 * s, 2 * s, s, a, b)
+        for s in range(g1, n_half):
+            v = half[d, s]
+            sf_num[d, s] = a * sf_num[d, s] + b * (ysf[s] * v.conjugate())
+            den[s] += v.real * v.real + v.imag * v.imag
+        for s in range(n_half, g2, 8):
+            blend_mirrored(sv, hv, yv, den, so + 2 * s, ho + 2 * (n_s - s - 7), 2 * s, s, a, b)
+        for s in range(g2, n_s):
+            v = half[d, n_s - s].conjugate()
             sf_num[d, s] = a * sf_num[d, s] + b * (ysf[s] * v.conjugate())
             den[s] += v.real * v.real + v.imag * v.imag
     for s in range(n_s):
