@@ -229,18 +229,43 @@ def _tiled_stack(a_re, a_im, b, out):  # pragma: no cover - numba
 
 
 @njit
-def _support_chain(iy_re, iy_im, q, ix_re, ix_im, fx_re, fx_im, fy_re, fy_im, factor, a, h, b, out
+def _support_chain(iy_re, iy_im, q, ix_re, ix_im, fx_re, fx_im, fy_re, fy_im, factor, out
                    ):  # pragma: no cover - numba
-    # the four products of support_chain on float32 (re, im) views, with the bits of cmatmul /
-    # cmatmul_batched; between them h = (Re(h) * factor, +0), the bits of numpy's
-    # ``h.imag = 0; h *= factor`` ((re f - 0 * 0) + i (re * 0 + 0 * f), f > 0), kept real: the
-    # second product computes real parts only and the third takes a real h (_times_real)
-    n_sr = a.shape[0]
-    _tiled(iy_re, iy_im, q, a.reshape(n_sr, -1))
-    for s in range(n_sr):
-        _real_part_scaled(ix_re, ix_im, a[s], factor, h[s])
-        _times_real(fx_re, fx_im, h[s], b[s])
-    _tiled(fy_re, fy_im, b.reshape(n_sr, -1), out)
+    # the four products of support_chain on float32 (re, im) views of (H, Wh, C) q and out, with the
+    # bits of cmatmul / cmatmul_batched: a = inv_y @ q; h = Re(inv_x @ a[s]) * factor for every
+    # support row s at once (the bits of numpy's ``h.imag = 0; h *= factor``: (re f - 0 * 0) +
+    # i (re * 0 + 0 * f), f > 0), kept real; b = fwd_x @ h[s] for every s at once (h real: re and im
+    # by real products); out = fwd_y @ b. a and b are moved between (sr, Wh, C) and (Wh, sr, C) so
+    # that every product is one (M, K) x (K, N) block of tiles
+    n_sr = iy_re.shape[0]
+    n_sc, n_wh = ix_re.shape
+    w2 = q.shape[1] // n_wh  # 2 C floats
+    n_c = w2 // 2
+    a = np.empty((n_sr, n_wh * w2), np.float32)
+    _tiled(iy_re, iy_im, q, a)
+    at = np.empty((n_wh, n_sr * w2), np.float32)
+    for r in range(n_sr):
+        for w in range(n_wh):
+            for x in range(w2):
+                at[w, r * w2 + x] = a[r, w * w2 + x]
+    u = np.empty((n_sc, n_sr * w2), np.float32)
+    _tiled(ix_re, ix_im, at, u)
+    h = np.empty((n_sc, n_sr * n_c), np.float32)
+    for c in range(n_sc):
+        for j in range(n_sr * n_c):
+            h[c, j] = u[c, 2 * j] * factor
+    empty = np.empty((0, 0), np.float32)
+    b_re = np.empty((n_wh, n_sr * n_c), np.float32)
+    b_im = np.empty((n_wh, n_sr * n_c), np.float32)
+    _tiled(fx_re, empty, h, b_re)
+    _tiled(fx_im, empty, h, b_im)
+    b = np.empty((n_sr, n_wh * w2), np.float32)
+    for r in range(n_sr):
+        for w in range(n_wh):
+            for x in range(n_c):
+                b[r, w * w2 + 2 * x] = b_re[w, r * n_c + x]
+                b[r, w * w2 + 2 * x + 1] = b_im[w, r * n_c + x]
+    _tiled(fy_re, fy_im, b, out)
 
 
 @njit
@@ -284,47 +309,6 @@ def _support_chain_cols(ix_re, ix_im, qt, iy_re, iy_im, fy_re, fy_im, fx_re, fx_
     _tiled(fx_re, fx_im, c, out_t)
 
 
-@njit
-def _real_part_scaled(a_re, a_im, b, factor, out):  # pragma: no cover - numba
-    """``out = Re(a @ b) * factor`` (real, (M, N)) for (K, 2N) rows of (re, im) pairs: each real part
-    accumulated exactly as :func:`_accumulate` and the tiles do (``(acc + a_re b_re) + a_im (-b_im)``
-    from +0, k ascending); the imaginary parts, which the chain discards, are not computed."""
-    m, kn = a_re.shape
-    n = b.shape[1] // 2
-    zero = np.float32(0.0)
-    for t in range(m):
-        acc = out[t]
-        acc[:] = zero
-        for k in range(kn):
-            p = a_re[t, k]
-            q = a_im[t, k]
-            bk = b[k]
-            for c in range(n):
-                acc[c] = acc[c] + p * bk[2 * c] + q * (-bk[2 * c + 1])
-        for c in range(n):
-            acc[c] = acc[c] * factor
-
-
-@njit
-def _times_real(f_re, f_im, h, out):  # pragma: no cover - numba
-    """``out = f @ h`` as (re, im) pair rows, for a real (K, N) ``h``: the bits of the complex product
-    with h's imaginary parts +0, whose products only add signed zeros to sums that are never -0 (they
-    start at +0, and x + (-x) rounds to +0), so ``re = sum f_re h``, ``im = sum f_im h`` in k order."""
-    m, kn = f_re.shape
-    n = h.shape[1]
-    zero = np.float32(0.0)
-    for i in range(m):
-        row = out[i]
-        row[:] = zero
-        for k in range(kn):
-            p = f_re[i, k]
-            q = f_im[i, k]
-            hk = h[k]
-            for c in range(n):
-                row[2 * c] = row[2 * c] + p * hk[c]
-                row[2 * c + 1] = row[2 * c + 1] + q * hk[c]
-
-
 def _planes(m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(m.real, dtype=np.float32), np.ascontiguousarray(m.imag, dtype=np.float32)
 
@@ -365,11 +349,7 @@ class SupportChain:
         if cols:
             _support_chain_cols(ix_re, ix_im, qv, iy_re, iy_im, fy_re, fy_im, fx_re, fx_im, f, ov)
             return out
-        n_c = q.shape[2]
-        a = np.empty((self._sr, self._wh, 2 * n_c), np.float32)
-        h = np.empty((self._sr, self._sc, n_c), np.float32)  # real: Re(h) * factor
-        b = np.empty((self._sr, self._wh, 2 * n_c), np.float32)
-        _support_chain(iy_re, iy_im, qv, ix_re, ix_im, fx_re, fx_im, fy_re, fy_im, f, a, h, b, ov)
+        _support_chain(iy_re, iy_im, qv, ix_re, ix_im, fx_re, fx_im, fy_re, fy_im, f, ov)
         return out
 
 
