@@ -117,7 +117,8 @@ def test_support_transform_equals_h_step(size: tuple[int, int], support: tuple[i
 
 
 @pytest.mark.parametrize(("size", "support", "channels"), [((40, 40), (13, 4), 42), ((34, 30), (12, 3), 31),
-                                                           ((15, 13), (4, 7), 1), ((20, 20), (8, 8), 9)])
+                                                           ((15, 13), (4, 7), 1), ((20, 20), (8, 8), 9),
+                                                           ((40, 40), (40, 1), 42), ((41, 37), (30, 2), 13)])
 def test_support_transform_columns_order_equals_its_four_products(
         size: tuple[int, int], support: tuple[int, int], channels: int) -> None:
     # columns first: t = inv_x q[r] per row, h = Re(inv_y t) * factor, c = fwd_y h, out = fwd_x c[r]
@@ -226,7 +227,8 @@ def test_dual_training_workspace_reuse_and_zero_iterations(schedule: str) -> Non
 
 
 @pytest.mark.parametrize(("size", "support", "channels"), [((40, 40), (9, 11), 42), ((34, 30), (12, 3), 31),
-                                                           ((15, 13), (4, 7), 1)])
+                                                           ((15, 13), (4, 7), 1), ((40, 40), (1, 40), 42),
+                                                           ((37, 41), (2, 30), 13)])
 def test_support_transform_one_call_equals_its_four_products(size: tuple[int, int], support: tuple[int, int],
                                                               channels: int) -> None:
     # The H step's compiled chain against the four fixed-order products, one call each, and numpy's
