@@ -60,8 +60,8 @@ def note_if_compiling(tracker_names: list[str]) -> None:
 
 # -- compiling ahead, on every core --------------------------------------------------------------
 # The kernels (and numba signatures) a tracker's first frame compiles, with the seconds each took on
-# an empty cache: written by ``python -m adtrack.compile_cache --write-manifest`` from a run of the
-# trackers on the synthetic day and night clips, pinned by tests/test_compile_cache.py.
+# an empty cache: written by ``python -m adtrack.compile_cache --write-manifest`` from runs of the
+# trackers on the synthetic day and night clips (first_frame_runs), pinned by tests/test_compile_cache.py.
 MANIFEST = Path(__file__).parent / "data" / "first_frame_kernels.json"
 
 
@@ -197,7 +197,7 @@ def first_frame_runs() -> list[tuple]:
 
 
 def _first_frame_kernels(tracker: str) -> list[dict]:
-    """The kernels a cold first frame of ``tracker`` compiles (day and night clips), in call order,
+    """The kernels a cold first frame of ``tracker`` compiles (:func:`first_frame_runs`), in call order,
     with their compile seconds (including their callees). Run in a process with an empty cache."""
     import time
 

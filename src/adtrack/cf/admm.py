@@ -250,8 +250,9 @@ class SupportTransform:
                  dtype: np.dtype | type = np.complex64, order: str = "rows") -> None:
         H, W = int(size_hw[0]), int(size_hw[1])
         rs, cs = support_slices((H, W), support_hw)
-        if order == "auto":
-            order = chain_order((rs.stop - rs.start, cs.stop - cs.start))
+        if order == "auto":  # the columns order is the compiled complex64 chain's alone
+            order = chain_order((rs.stop - rs.start, cs.stop - cs.start)) if np.dtype(dtype) == np.complex64 \
+                else "rows"
         if order not in ("rows", "columns"):
             raise ValueError(f"H-step order must be 'rows', 'columns' or 'auto', got {order!r}")
         rows = np.arange(H)[rs].astype(np.float64)

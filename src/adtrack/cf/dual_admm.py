@@ -169,7 +169,9 @@ def _train_dual_fast(
     Fused, vectorised complex64 G + H-input kernel (:func:`adtrack.cf.admm.g_and_q_step_fm`; its sums
     over h and l are skipped while they are still zero), a one-pass S_xx
     (:func:`~adtrack.cf.admm.sum_xx_c64`), the H step as partial DFTs without transposes
-    (:class:`adtrack.cf.admm.SupportTransform`), the L steps folded into the next G step of the same
+    (:class:`adtrack.cf.admm.SupportTransform`; columns first for tall supports, with q and h then
+    kept in that order's (W', H, C) layout: ``settings.h_step_order``, which changes rounding only),
+    the L steps folded into the next G step of the same
     filter (one pass fewer over l, g and h), and no H or L step whose result no later step
     reads (the filters' last multiplier updates, the context filter's last H step): only g is
     returned, so those cannot change it.
