@@ -27,7 +27,7 @@ import numpy as np
 
 from ..boxes import Box
 from ..cf.dual_admm import DualADMMSettings
-from ..cf.fourier import frequency_grids, half_to_full, irfft2, rfft2
+from ..cf.fourier import frequency_grids, irfft2, rfft2
 from ..cf.labels import gaussian_label_2d
 from ..cf.newton import resp_newton
 from ..cf.sampling import RESIZE_BACKENDS, ResizeBackend
@@ -250,8 +250,8 @@ class ADTrack(Tracker):
         xtf, xtf_m = self._steps.sample(frame, center)
         rf = self._steps.response(xtf, xtf_m)
         response = irfft2(rf, self._use_sz)
-        rf_full = half_to_full(rf, self._use_sz[1])
-        peak = resp_newton(response, rf_full, c.newton_iterations, self._ky_full, self._kx_full)
+        # the full spectrum rebuilt inside the compiled Newton step (the values of half_to_full)
+        peak = resp_newton(response, rf, c.newton_iterations, self._ky_full, self._kx_full, half=True)
         translation = matlab_round(np.array([peak.row, peak.col]) * c.cell_size * self._csf)
         return xtf, xtf_m, response, peak, translation
 
