@@ -185,15 +185,11 @@ def ensure_compiled(tracker_name: str) -> None:
 
 def first_frame_runs() -> list[tuple]:
     """(frame 0, box, frame 1) of the runs the manifest is recorded from: the synthetic day and night
-    clips, and the day clip with its box turned on its side (a support wider than tall takes the
-    other order of the H step's products, another kernel)."""
+    clips."""
     from . import synthetic
 
     clips = [synthetic.make_sequence(night=night, n_frames=2) for night in (False, True)]
-    runs = [(seq.frame(0), tuple(float(v) for v in seq.init_box), seq.frame(1)) for seq in clips]
-    x, y, w, h = runs[0][1]
-    runs.append((runs[0][0], (x + (w - h) / 2, y + (h - w) / 2, h, w), runs[0][2]))
-    return runs
+    return [(seq.frame(0), tuple(float(v) for v in seq.init_box), seq.frame(1)) for seq in clips]
 
 
 def _first_frame_kernels(tracker: str) -> list[dict]:

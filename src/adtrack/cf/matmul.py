@@ -229,84 +229,45 @@ def _tiled_stack(a_re, a_im, b, out):  # pragma: no cover - numba
 
 
 @njit
-def _support_chain(iy_re, iy_im, q, ix_re, ix_im, fx_re, fx_im, fy_re, fy_im, factor, out
+def _support_chain(p1_re, p1_im, q, p2_re, p2_im, p3_re, p3_im, p4_re, p4_im, factor, out
                    ):  # pragma: no cover - numba
-    # the four products of support_chain on float32 (re, im) views of (H, Wh, C) q and out, with the
-    # bits of cmatmul / cmatmul_batched: a = inv_y @ q; h = Re(inv_x @ a[s]) * factor for every
-    # support row s at once (the bits of numpy's ``h.imag = 0; h *= factor``: (re f - 0 * 0) +
-    # i (re * 0 + 0 * f), f > 0), kept real; b = fwd_x @ h[s] for every s at once (h real: re and im
-    # by real products); out = fwd_y @ b. a and b are moved between (sr, Wh, C) and (Wh, sr, C) so
-    # that every product is one (M, K) x (K, N) block of tiles
-    n_sr = iy_re.shape[0]
-    n_sc, n_wh = ix_re.shape
-    w2 = q.shape[1] // n_wh  # 2 C floats
+    # the H step's four products along the two axes of q, (n_a, n_b * 2C) float32 (re, im) rows, with
+    # the bits of cmatmul / cmatmul_batched: a = p1 @ q (the first axis, m1 rows kept);
+    # h = Re(p2 @ a[s]) * factor for every s at once (the second axis, m2 kept; the bits of numpy's
+    # ``h.imag = 0; h *= factor``: (re f - 0 * 0) + i (re * 0 + 0 * f), f > 0), kept real;
+    # b = p3 @ h[s] for every s at once (h real: re and im by real products); out = p4 @ b. a and b
+    # are moved between (m1, n_b, C) and (n_b, m1, C) so that every product is one (M, K) x (K, N)
+    # block of tiles. Rows first: q (H, Wh, C), p1..p4 = inv_y, inv_x, fwd_x, fwd_y; columns first:
+    # q (Wh, H, C), p1..p4 = inv_x, inv_y, fwd_y, fwd_x
+    m1 = p1_re.shape[0]
+    m2, n_b = p2_re.shape
+    w2 = q.shape[1] // n_b  # 2 C floats
     n_c = w2 // 2
-    a = np.empty((n_sr, n_wh * w2), np.float32)
-    _tiled(iy_re, iy_im, q, a)
-    at = np.empty((n_wh, n_sr * w2), np.float32)
-    for r in range(n_sr):
-        for w in range(n_wh):
+    a = np.empty((m1, n_b * w2), np.float32)
+    _tiled(p1_re, p1_im, q, a)
+    at = np.empty((n_b, m1 * w2), np.float32)
+    for r in range(m1):
+        for w in range(n_b):
             for x in range(w2):
                 at[w, r * w2 + x] = a[r, w * w2 + x]
-    u = np.empty((n_sc, n_sr * w2), np.float32)
-    _tiled(ix_re, ix_im, at, u)
-    h = np.empty((n_sc, n_sr * n_c), np.float32)
-    for c in range(n_sc):
-        for j in range(n_sr * n_c):
+    u = np.empty((m2, m1 * w2), np.float32)
+    _tiled(p2_re, p2_im, at, u)
+    h = np.empty((m2, m1 * n_c), np.float32)
+    for c in range(m2):
+        for j in range(m1 * n_c):
             h[c, j] = u[c, 2 * j] * factor
     empty = np.empty((0, 0), np.float32)
-    b_re = np.empty((n_wh, n_sr * n_c), np.float32)
-    b_im = np.empty((n_wh, n_sr * n_c), np.float32)
-    _tiled(fx_re, empty, h, b_re)
-    _tiled(fx_im, empty, h, b_im)
-    b = np.empty((n_sr, n_wh * w2), np.float32)
-    for r in range(n_sr):
-        for w in range(n_wh):
+    b_re = np.empty((n_b, m1 * n_c), np.float32)
+    b_im = np.empty((n_b, m1 * n_c), np.float32)
+    _tiled(p3_re, empty, h, b_re)
+    _tiled(p3_im, empty, h, b_im)
+    b = np.empty((m1, n_b * w2), np.float32)
+    for r in range(m1):
+        for w in range(n_b):
             for x in range(n_c):
                 b[r, w * w2 + 2 * x] = b_re[w, r * n_c + x]
                 b[r, w * w2 + 2 * x + 1] = b_im[w, r * n_c + x]
-    _tiled(fy_re, fy_im, b, out)
-
-
-@njit
-def _support_chain_cols(ix_re, ix_im, qt, iy_re, iy_im, fy_re, fy_im, fx_re, fx_im, factor, out_t
-                        ):  # pragma: no cover - numba
-    # the H step's products in the other separable order (columns first), on float32 (re, im) views
-    # of q and out in the (Wh, H, C) layout: t = inv_x @ q[r] for every row r at once, u = inv_y @ t,
-    # h = Re(u) * factor (the bits of numpy's ``h.imag = 0; h *= factor``), c = fwd_y @ h (h real: re
-    # and im by real products), out[r] = fwd_x @ c[r] for every row at once, each with the bits of
-    # cmatmul / cmatmul_batched. t and c are moved between (sc, H, C) and (H, sc, C) so that every
-    # product is one (M, K) x (K, N) block of tiles
-    n_sc, n_wh = ix_re.shape
-    n_sr = iy_re.shape[0]
-    n_h = fy_re.shape[0]
-    w2 = qt.shape[1] // n_h  # 2 C floats
-    n_c = w2 // 2
-    t = np.empty((n_sc, n_h * w2), np.float32)
-    _tiled(ix_re, ix_im, qt, t)
-    tt = np.empty((n_h, n_sc * w2), np.float32)
-    for s in range(n_sc):
-        for r in range(n_h):
-            for x in range(w2):
-                tt[r, s * w2 + x] = t[s, r * w2 + x]
-    u = np.empty((n_sr, n_sc * w2), np.float32)
-    _tiled(iy_re, iy_im, tt, u)
-    h = np.empty((n_sr, n_sc * n_c), np.float32)
-    for r in range(n_sr):
-        for j in range(n_sc * n_c):
-            h[r, j] = u[r, 2 * j] * factor
-    empty = np.empty((0, 0), np.float32)
-    c_re = np.empty((n_h, n_sc * n_c), np.float32)
-    c_im = np.empty((n_h, n_sc * n_c), np.float32)
-    _tiled(fy_re, empty, h, c_re)
-    _tiled(fy_im, empty, h, c_im)
-    c = np.empty((n_sc, n_h * w2), np.float32)
-    for s in range(n_sc):
-        for r in range(n_h):
-            for x in range(n_c):
-                c[s, r * w2 + 2 * x] = c_re[r, s * n_c + x]
-                c[s, r * w2 + 2 * x + 1] = c_im[r, s * n_c + x]
-    _tiled(fx_re, fx_im, c, out_t)
+    _tiled(p4_re, p4_im, b, out)
 
 
 def _planes(m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -346,10 +307,10 @@ class SupportChain:
         qv = q.view(np.float32).reshape(lead[0], -1)
         ov = out.view(np.float32).reshape(lead[0], -1)
         f = np.float32(factor)
-        if cols:
-            _support_chain_cols(ix_re, ix_im, qv, iy_re, iy_im, fy_re, fy_im, fx_re, fx_im, f, ov)
-            return out
-        _support_chain(iy_re, iy_im, qv, ix_re, ix_im, fx_re, fx_im, fy_re, fy_im, f, ov)
+        if cols:  # the same chain along the other axis first
+            _support_chain(ix_re, ix_im, qv, iy_re, iy_im, fy_re, fy_im, fx_re, fx_im, f, ov)
+        else:
+            _support_chain(iy_re, iy_im, qv, ix_re, ix_im, fx_re, fx_im, fy_re, fy_im, f, ov)
         return out
 
 

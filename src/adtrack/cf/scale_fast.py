@@ -126,8 +126,6 @@ class FastScaleSteps(PlainScaleSteps):
         return super().raw_scale_column(image, pos, factor)
 
     def shift_columns(self, xs: np.ndarray, shift: int) -> np.ndarray:
-        if xs.dtype != np.float32 or self._f.window.dtype != np.float32:
-            return super().shift_columns(xs, shift)
         out = np.empty_like(xs)
         _shift_columns_kernel(np.ascontiguousarray(xs), self._f.window, shift, out)
         return out
