@@ -56,3 +56,14 @@ def test_boxes_identical_on_emulated_cpu(kind: str, native: dict[str, str]) -> N
         # differently in the last bit: the state may differ, the boxes must not on these clips
         assert {k: v for k, v in emulated.items() if not k.endswith("/state")} == {
             k: v for k, v in native.items() if not k.endswith("/state")}
+
+
+def test_boxes_equal_the_pinned_digests_of_another_machine(native: dict[str, str]) -> None:
+    # recorded once on the machine named in the file (another CPU than most that run this test):
+    # the boxes are the same bits on every CPU vendor, SIMD width and thread count
+    pinned = reproducibility.pinned_digests()
+    assert set(pinned["boxes"]) == {f"{k}/{c}" for k in ["frames", *reproducibility.DEFAULT_TRACKERS]
+                                    for c in ("day", "night")}
+    assert pinned["frames"] == FRAMES
+    here = native
+    assert {k: here[k] for k in pinned["boxes"]} == pinned["boxes"]

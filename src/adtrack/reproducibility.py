@@ -16,7 +16,10 @@ so any x86-64 host with them can play the part) and compares the digests:
   (they use FMA on the other kinds), so only the boxes are expected to agree, not every state bit.
 
 ``python -m adtrack.reproducibility --emulate all`` prints the comparison and exits 1 on any
-difference. It cannot emulate another vendor's rsqrtps (that is what the software model is for,
+difference. ``--pinned`` compares this machine with the digests the release recorded
+(``data/pinned_digests.json``, recorded on another machine): the boxes must be the same bits on every
+CPU, and the state digests too wherever the CPU has FMA (on SSE-only x86-64 some state bits differ).
+It cannot emulate another vendor's rsqrtps (that is what the software model is for,
 :mod:`adtrack.features.sse_approx`) nor another architecture (aarch64).
 """
 
@@ -30,10 +33,14 @@ import platform
 import subprocess
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
-__all__ = ["EMULATIONS", "box_digests", "emulation_env", "run_emulated", "state_digest"]
+__all__ = ["EMULATIONS", "box_digests", "emulation_env", "pinned_digests", "run_emulated",
+           "state_digest"]
+
+PINNED_FILE = Path(__file__).parent / "data" / "pinned_digests.json"
 
 # tracker name -> overrides; each runs on a day and a night clip
 DEFAULT_TRACKERS: dict[str, dict] = {"bacf": {}, "adtrack": {}, "autotrack": {}, "allday": {}}
@@ -124,6 +131,38 @@ def box_digests(trackers: dict[str, dict] | None = None, n_frames: int = 30,
     return out
 
 
+def pinned_digests() -> dict:
+    """The digests this release recorded: ``{"frames": n, "recorded_on": machine, "boxes": {key:
+    digest}, "state": {key: digest}}``, keys as :func:`box_digests` makes them with ``n`` frames."""
+    return json.loads(PINNED_FILE.read_text())
+
+
+def _compare_with_pinned(names: Sequence[str]) -> int:
+    pinned = pinned_digests()
+    native = box_digests({t: {} for t in names}, pinned["frames"])
+    print(f"pinned digests recorded on: {pinned['recorded_on']}")
+    width = max(len(k) for k in native)
+    boxes_same = state_same = True
+    for key, digest in native.items():
+        expected = {**pinned["boxes"], **pinned["state"]}.get(key)
+        if expected is None:
+            print(f"{key:<{width}}  {digest:<20}  (not pinned)")
+            continue
+        same = digest == expected
+        if key.endswith("/state"):
+            state_same &= same
+        else:
+            boxes_same &= same
+        print(f"{key:<{width}}  {digest:<20}  {'same' if same else 'DIFFERENT, pinned ' + expected}")
+    if not boxes_same:
+        print("DIFFERENT boxes from the pinned ones: please report this machine")
+    elif not state_same:
+        print("the same boxes; some state bits differ (expected on CPUs without FMA)")
+    else:
+        print("identical to the pinned digests, boxes and state")
+    return 0 if boxes_same else 1
+
+
 def run_emulated(name: str, trackers: Sequence[str], n_frames: int,
                  timeout: float = 1200.0) -> dict[str, str]:
     """:func:`box_digests` in a child process computing as CPU kind ``name``."""
@@ -148,8 +187,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--emulate", default=None,
                         help=f"compare with emulated CPUs: {', '.join(EMULATIONS)} or all")
     parser.add_argument("--json", action="store_true", help="print this process's digests as JSON")
+    parser.add_argument("--pinned", action="store_true",
+                        help="compare with the digests this release recorded on another machine")
     args = parser.parse_args(argv)
     names = [t for t in args.trackers.split(",") if t]
+    if args.pinned:
+        return _compare_with_pinned(names)
     native = box_digests({t: {} for t in names}, args.frames)
     if args.json:
         print(json.dumps(native))
