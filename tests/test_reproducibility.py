@@ -24,7 +24,8 @@ def test_digests_are_stable_within_a_process(native: dict[str, str]) -> None:
     trackers = list(reproducibility.DEFAULT_TRACKERS)
     assert {"bacf", "adtrack", "autotrack"} <= set(trackers)
     keys = {f"{k}/{c}" for k in ["frames", *trackers] for c in ("day", "night")}
-    assert set(native) == keys | {f"{k}/{c}/state" for k in trackers for c in ("day", "night")}
+    assert set(native) == keys | {f"{k}/{c}/state" for k in trackers for c in ("day", "night")} | {
+        "portable_math"}
     again = reproducibility.box_digests({"bacf": {}}, n_frames=FRAMES)
     assert all(again[k] == native[k] for k in again)
 
@@ -62,8 +63,8 @@ def test_boxes_equal_the_pinned_digests_of_another_machine(native: dict[str, str
     # recorded once on the machine named in the file (another CPU than most that run this test):
     # the boxes are the same bits on every CPU vendor, SIMD width and thread count
     pinned = reproducibility.pinned_digests()
-    assert set(pinned["boxes"]) == {f"{k}/{c}" for k in ["frames", *reproducibility.DEFAULT_TRACKERS]
-                                    for c in ("day", "night")}
+    assert set(pinned["exact"]) == {f"{k}/{c}" for k in ["frames", *reproducibility.DEFAULT_TRACKERS]
+                                    for c in ("day", "night")} | {"portable_math"}
     assert pinned["frames"] == FRAMES
     here = native
-    assert {k: here[k] for k in pinned["boxes"]} == pinned["boxes"]
+    assert {k: here[k] for k in pinned["exact"]} == pinned["exact"]

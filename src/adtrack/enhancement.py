@@ -14,9 +14,11 @@ import math
 
 import numpy as np
 
+from . import portable_math
 from .errors import BadFrameError
 from .illumination import DEFAULT_DELTA, LUMA_WEIGHTS
 from .jit import njit
+from .portable_math import log1p_scalar, log_scalar
 
 _WR, _WG, _WB = (w / 255.0 for w in LUMA_WEIGHTS)
 
@@ -63,23 +65,49 @@ def _apply_gain(img, lum, lg, out):  # pragma: no cover - compiled
             dst[3 * p + c] = np.uint8(255) if x >= top else np.uint8(x)
 
 
+@njit
+def _log_shifted(lum, delta, out):  # pragma: no cover - compiled
+    # log(float64(L) + delta) per pixel, into a flat float64 buffer
+    flat = lum.reshape(-1)
+    for p in range(flat.size):
+        out[p] = log_scalar(np.float64(flat[p]) + delta)
+
+
+@njit
+def _adapted(lum, inv_aver, inv_denom, r0, r1, c0, c1, out):  # pragma: no cover - compiled
+    # Lg = log1p(float64(L) / Lwaver) / log(Lwmax / Lwaver + 1), rounded once to float32, in the
+    # rows r0:r1 and columns c0:c1 (the rest of ``out`` is left as it is)
+    for r in range(r0, r1):
+        for c in range(c0, c1):
+            out[r, c] = np.float32(log1p_scalar(np.float64(lum[r, c]) * inv_aver) * inv_denom)
+
+
 def _global_adaptation(arr: np.ndarray, log_delta: float, region: tuple[slice, slice] | None = None
                        ) -> tuple[np.ndarray, np.ndarray]:
     """Lw and Lg (float32 HxW) of a checked uint8 patch; with ``region``, Lg there only (0 elsewhere)."""
-    # elementwise products and sums (BLAS would pick a CPU-dependent kernel), logs in float64 rounded
-    # once to float32 (numpy's float32 log and log1p take other code paths on AVX-512, AVX2 and ARM)
-    lum = np.empty(arr.shape[:2], np.float32)
+    # elementwise products and sums (BLAS would pick a CPU-dependent kernel); the logs in float64,
+    # rounded once to float32, by the portable kernels (numpy's float64 log and log1p are SVML on
+    # AVX-512 and the C library's elsewhere, which round differently; its float32 ones differ more)
+    h, w = arr.shape[:2]
+    lum = np.empty((h, w), np.float32)
     _luminance(arr, _LUMA, lum)
     lw_max = float(lum.max())
-    lum64 = lum.astype(np.float64)
-    lw_aver = math.exp(float(np.log(lum64 + log_delta).mean()))
+    logs = np.empty(h * w, np.float64)
+    _log_shifted(lum, float(log_delta), logs)
+    lw_aver = math.exp(float(logs.mean()))
     denom = math.log(lw_max / lw_aver + 1.0)
     if denom <= 0.0:  # all-black patch: nothing to adapt
         return lum, np.zeros_like(lum)
     if region is None:
-        return lum, (np.log1p(lum64 * (1.0 / lw_aver)) * (1.0 / denom)).astype(np.float32)
-    lg = np.zeros_like(lum)  # elementwise: the values in the region are those of the whole map
-    lg[region] = np.log1p(lum64[region] * (1.0 / lw_aver)) * (1.0 / denom)
+        lg = np.empty_like(lum)
+        rows, cols = range(h), range(w)
+    else:
+        lg = np.zeros_like(lum)  # elementwise: the values in the region are those of the whole map
+        rows, cols = range(h)[region[0]], range(w)[region[1]]
+        if rows.step != 1 or cols.step != 1:
+            raise ValueError(f"region must be contiguous slices, got {region}")
+    if len(rows) and len(cols):
+        _adapted(lum, 1.0 / lw_aver, 1.0 / denom, rows.start, rows.stop, cols.start, cols.stop, lg)
     return lum, lg
 
 
@@ -144,10 +172,10 @@ def altm(patch: np.ndarray, radius: int = 10, eps: float = 0.01, contrast: float
     a = var_i / (var_i + eps)
     b = mean_i - a * mean_i
     hg = _box_mean(a, radius) * lg + _box_mean(b, radius)
-    beta = offset * math.exp(float(np.log(lg + log_delta).mean()))
+    beta = offset * math.exp(float(portable_math.log(lg + log_delta).mean()))
     alpha = 1.0 + contrast * lg / lg_max
     ratio = np.divide(lg, hg, out=np.zeros_like(lg), where=hg > 0)
-    lout = alpha * np.log(ratio + beta)
+    lout = alpha * portable_math.log(ratio + beta)
     lo, hi = float(lout.min()), float(lout.max())
     lout = ((lout - lo) / (hi - lo) if hi > lo else np.zeros_like(lout)).astype(np.float32)
     out = np.empty_like(arr)

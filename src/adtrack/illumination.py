@@ -7,10 +7,12 @@ authors' code decides once, on the whole first frame; the benchmark toolkit reus
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 import numpy as np
 
+from . import portable_math
 from .errors import BadFrameError
 
 Mode = Literal["day", "night"]
@@ -67,8 +69,10 @@ def log_average_of(lum: np.ndarray, delta: float = DEFAULT_DELTA) -> float:
     values = np.asarray(lum)
     if values.size == 0:
         raise BadFrameError("cannot take the log-average luminance of an empty image")
-    logs = np.log(np.maximum(values + delta, _LOG_FLOOR))
-    return float(np.exp(np.mean(logs, dtype=np.float64)))
+    # the portable log and the C library's exp: numpy's float64 log and exp are SVML on AVX-512 CPUs
+    # and round differently there, which would move the decision at the threshold with the machine
+    logs = portable_math.log(np.maximum(values.astype(np.float64) + delta, _LOG_FLOOR))
+    return math.exp(float(np.mean(logs, dtype=np.float64)))
 
 
 def log_average_luminance(rgb: np.ndarray, delta: float = DEFAULT_DELTA) -> float:

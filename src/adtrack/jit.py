@@ -12,10 +12,17 @@ so the wrapper every kernel would otherwise compile is not needed).
 
 from __future__ import annotations
 
+import warnings
+
 import numba
 from llvmlite import ir
 from numba.core import types
 from numba.extending import intrinsic
+
+if numba.config.USING_SVML:  # numba was imported before adtrack set NUMBA_DISABLE_INTEL_SVML
+    warnings.warn("numba vectorises with Intel SVML in this process, so adtrack's results may differ "
+                  "in the last bits between CPUs; set NUMBA_DISABLE_INTEL_SVML=1 (or import adtrack "
+                  "before numba) for the same boxes on every machine", RuntimeWarning, stacklevel=2)
 
 OPTIONS = {"cache": True, "nogil": True, "error_model": "numpy", "no_cfunc_wrapper": True}
 

@@ -106,15 +106,30 @@ def state_digest(tracker: object) -> str:
     return h.hexdigest()[:20]
 
 
+def portable_math_digest(n: int = 200_000) -> str:
+    """sha256 of :mod:`adtrack.portable_math`'s log and log1p over fixed arguments (the enhancer's
+    range, near 1, tiny, huge, subnormal): their bits, unlike the boxes, show any last-bit change."""
+    from . import portable_math
+
+    rng = np.random.default_rng(20261221)
+    x = np.concatenate([rng.uniform(0.0, 1.5, n), 1.0 + rng.uniform(-1e-3, 1e-3, n // 4),
+                        np.exp(rng.uniform(-700.0, 700.0, n // 4)), rng.uniform(0.0, 1e-310, 256),
+                        rng.uniform(-1e-9, 1e-9, n // 8)])
+    h = hashlib.sha256(portable_math.log(np.abs(x)).tobytes())
+    h.update(portable_math.log1p(x).tobytes())
+    return h.hexdigest()[:20]
+
+
 def box_digests(trackers: dict[str, dict] | None = None, n_frames: int = 30,
                 size: tuple[int, int] = (240, 320)) -> dict[str, str]:
-    """``{"<tracker>/<clip>": sha256 of the float64 bits of every box}`` on the day and night clips, and
-    ``"<tracker>/<clip>/state"``: :func:`state_digest` after the last frame."""
+    """``{"<tracker>/<clip>": sha256 of the float64 bits of every box}`` on the day and night clips,
+    ``"<tracker>/<clip>/state"``: :func:`state_digest` after the last frame, and ``"portable_math"``:
+    :func:`portable_math_digest`."""
     from threadpoolctl import threadpool_limits
 
     from . import registry, synthetic
 
-    out: dict[str, str] = {}
+    out: dict[str, str] = {"portable_math": portable_math_digest()}
     clips = {name: synthetic.make_sequence(night=(name == "night"), n_frames=n_frames, size=size)
              for name in ("day", "night")}
     for clip, seq in clips.items():
@@ -132,7 +147,7 @@ def box_digests(trackers: dict[str, dict] | None = None, n_frames: int = 30,
 
 
 def pinned_digests() -> dict:
-    """The digests this release recorded: ``{"frames": n, "recorded_on": machine, "boxes": {key:
+    """The digests this release recorded: ``{"frames": n, "recorded_on": machine, "exact": {key:
     digest}, "state": {key: digest}}``, keys as :func:`box_digests` makes them with ``n`` frames."""
     return json.loads(PINNED_FILE.read_text())
 
@@ -144,7 +159,7 @@ def _compare_with_pinned(names: Sequence[str]) -> int:
     width = max(len(k) for k in native)
     boxes_same = state_same = True
     for key, digest in native.items():
-        expected = {**pinned["boxes"], **pinned["state"]}.get(key)
+        expected = {**pinned["exact"], **pinned["state"]}.get(key)
         if expected is None:
             print(f"{key:<{width}}  {digest:<20}  (not pinned)")
             continue
