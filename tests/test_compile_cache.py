@@ -32,7 +32,7 @@ def test_notice_only_when_the_cache_is_cold(
     assert capsys.readouterr().err.splitlines() == [NOTICE]
     nested = tmp_path / "src" / "adtrack" / "features"
     nested.mkdir(parents=True)
-    (nested / "fhog._grad_mag-209.py311.nbi").write_bytes(b"")
+    (nested / "fhog._fhog_stack_kernel-209.py311.nbi").write_bytes(b"")
     assert compile_cache.kernels_cached()
     compile_cache.note_if_compiling(["adtrack"])
     assert capsys.readouterr().err == ""
@@ -98,6 +98,7 @@ def test_init_compiles_on_every_core_once_per_tracker_on_a_cold_cache(
     calls: list[list[str]] = []
     monkeypatch.setattr(compile_cache, "_ensured", set())
     monkeypatch.setattr(compile_cache, "kernels_cached", lambda: False)
+    monkeypatch.setattr(compile_cache, "seed_from_bundle", lambda names: False)  # no usable bundle
     monkeypatch.setattr(compile_cache, "precompile", lambda names: calls.append(list(names)))
     monkeypatch.delenv("ADTRACK_PRECOMPILE", raising=False)
     seq = synthetic.make_sequence(n_frames=1)
@@ -109,3 +110,24 @@ def test_init_compiles_on_every_core_once_per_tracker_on_a_cold_cache(
     monkeypatch.setenv("ADTRACK_PRECOMPILE", "0")
     adtrack.create("adtrack").init(seq.frame(0), seq.init_box)
     assert calls == [["bacf"]]  # switched off: the kernels compile lazily
+
+
+def test_a_seeded_cache_needs_no_compile_and_no_notice(
+    monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import adtrack
+    from adtrack import synthetic
+
+    seeded: list[list[str]] = []
+    calls: list[list[str]] = []
+    monkeypatch.setattr(compile_cache, "_ensured", set())
+    monkeypatch.setattr(compile_cache, "kernels_cached", lambda: False)
+    monkeypatch.setattr(compile_cache, "seed_from_bundle", lambda names: seeded.append(names) or True)
+    monkeypatch.setattr(compile_cache, "precompile", lambda names: calls.append(list(names)))
+    monkeypatch.delenv("ADTRACK_PRECOMPILE", raising=False)
+    seq = synthetic.make_sequence(n_frames=1)
+    with caplog.at_level("WARNING", logger="adtrack"):
+        adtrack.create("bacf").init(seq.frame(0), seq.init_box)
+        compile_cache.prepare(["adtrack", "opencv_csrt"])
+    assert seeded == [["bacf"], ["adtrack"]] and calls == []
+    assert caplog.records == [] and capsys.readouterr().err == ""

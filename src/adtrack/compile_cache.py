@@ -18,10 +18,11 @@ import sys
 import threading
 from pathlib import Path
 
-__all__ = ["ensure_compiled", "kernels_cached", "note_if_compiling", "precompile", "prepare"]
+__all__ = ["ensure_compiled", "kernels_cached", "note_if_compiling", "precompile", "prepare",
+           "seed_from_bundle"]
 
-# a kernel every numba tracker calls on its first frame (fHOG's gradient), as numba names its index file
-_PROBE = "fhog._grad_mag-*.nbi"
+# a kernel every numba tracker calls on its first frame (fHOG's), as numba names its index file
+_PROBE = "fhog._fhog_stack_kernel-*.nbi"
 
 
 def _cache_roots() -> list[Path]:
@@ -150,10 +151,24 @@ def precompile(tracker_names: list[str]) -> None:
             child.wait()
 
 
+def seed_from_bundle(tracker_names: list[str]) -> bool:
+    """Copy the package's precompiled first-frame kernels of the trackers into numba's cache where
+    this machine can run them (:mod:`adtrack.kernel_bundle`); True when nothing is left to compile."""
+    from . import kernel_bundle
+
+    manifest = _manifest()
+    kernels = sorted({tuple(e["kernel"].rsplit(".", 1)) for name in tracker_names
+                      for e in manifest.get(name, [])})
+    return bool(kernels) and kernel_bundle.seed(kernels)
+
+
 def prepare(tracker_names: list[str]) -> None:
-    """The CLI's step before its trackers run: on a cold cache, say so in one line and compile the
-    kernels on all cores (:func:`precompile`); nothing when they are cached or the trackers are OpenCV's."""
+    """The CLI's step before its trackers run: on a cold cache, copy the shipped kernels in where this
+    machine can use them (:func:`seed_from_bundle`), else say so in one line and compile the kernels on
+    all cores (:func:`precompile`); nothing when they are cached or the trackers are OpenCV's."""
     if all(name.startswith("opencv") for name in tracker_names) or kernels_cached():
+        return
+    if seed_from_bundle([name for name in tracker_names if not name.startswith("opencv")]):
         return
     note_if_compiling(tracker_names)
     precompile([name for name in tracker_names if not name.startswith("opencv")])
@@ -176,7 +191,7 @@ def ensure_compiled(tracker_name: str) -> None:
         _ensured.add(tracker_name)
         if os.environ.get("ADTRACK_PRECOMPILE", "1") == "0" or tracker_name not in _manifest():
             return
-        if kernels_cached():
+        if kernels_cached() or seed_from_bundle([tracker_name]):
             return
         logging.getLogger("adtrack").warning(NOTICE)
         with contextlib.suppress(OSError):  # no usable sys.executable (embedded Python): compile lazily
