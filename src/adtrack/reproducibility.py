@@ -113,7 +113,8 @@ def portable_math_digest(n: int = 200_000) -> str:
 
     rng = np.random.default_rng(20261221)  # exact arguments only (no exp: numpy's differs by CPU)
     x = np.concatenate([rng.uniform(0.0, 1.5, n), 1.0 + rng.uniform(-1e-3, 1e-3, n // 4),
-                        np.ldexp(rng.uniform(0.5, 1.0, n // 4), rng.integers(-1020, 1020, n // 4)), rng.uniform(0.0, 1e-310, 256),
+                        np.ldexp(rng.uniform(0.5, 1.0, n // 4), rng.integers(-1020, 1020, n // 4)),
+                        rng.uniform(0.0, 1e-310, 256),
                         rng.uniform(-1e-9, 1e-9, n // 8)])
     h = hashlib.sha256(portable_math.log(np.abs(x)).tobytes())
     h.update(portable_math.log1p(x).tobytes())
