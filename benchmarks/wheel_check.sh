@@ -23,7 +23,7 @@ contents="$WORK/contents.txt"
 missing=0
 for member in adtrack/data/CNnorm_32768x10_float32.npy adtrack/data/COLORNAMES.md \
         adtrack/data/uav123_subsequences.json adtrack/data/first_frame_kernels.json \
-        adtrack/data/kernels_haswell.zip adtrack/data/pinned_digests.json adtrack/vot.py \
+        adtrack/data/kernels_haswell.zip adtrack/data/kernels_skylake-avx512.zip adtrack/data/pinned_digests.json adtrack/vot.py \
         adtrack/integrations/got10k.py; do
     if grep -q "^$member " "$contents"; then
         echo "  has $member"

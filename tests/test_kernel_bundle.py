@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import os
 import pickle
+import platform
 import subprocess
 import sys
 import zipfile
@@ -17,20 +18,30 @@ import pytest
 from adtrack import compile_cache, kernel_bundle, reproducibility
 
 
-def _bundle() -> tuple[dict, dict]:
-    with zipfile.ZipFile(kernel_bundle.BUNDLE) as zf:
+def _bundle(target: str) -> tuple[dict, dict]:
+    with zipfile.ZipFile(kernel_bundle.bundle_path(target)) as zf:
         return json.loads(zf.read("meta.json")), pickle.loads(zf.read("kernels.pickle"))
 
 
-def test_bundle_is_built_from_the_current_kernel_sources() -> None:
-    meta, _ = _bundle()
+def _host_has(target: str) -> bool:
+    import llvmlite.binding as ll
+
+    features = ll.get_host_cpu_features()
+    return platform.machine().lower() in ("x86_64", "amd64") and sys.platform.startswith("linux") and all(
+        features.get(f, False) for f in kernel_bundle.TARGETS[target])
+
+
+@pytest.mark.parametrize("target", list(kernel_bundle.TARGETS))
+def test_bundle_is_built_from_the_current_kernel_sources(target: str) -> None:
+    meta, _ = _bundle(target)
     assert meta["sources"] == kernel_bundle.kernel_sources(), (
         "a kernel module changed: rebuild with python -m adtrack.kernel_bundle --build")
-    assert meta["target"] == "haswell"
+    assert meta["target"] == target
 
 
-def test_bundle_covers_every_first_frame_kernel() -> None:
-    _, kernels = _bundle()
+@pytest.mark.parametrize("target", list(kernel_bundle.TARGETS))
+def test_bundle_covers_every_first_frame_kernel(target: str) -> None:
+    _, kernels = _bundle(target)
     manifest = json.loads(compile_cache.MANIFEST.read_text())
     for entries in manifest.values():
         for entry in entries:
@@ -42,6 +53,11 @@ def test_host_checks(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("ADTRACK_KERNEL_BUNDLE", "off")
     assert kernel_bundle.bundle_usable() == (False, "ADTRACK_KERNEL_BUNDLE=off")
     assert kernel_bundle.seed([("adtrack.features.fhog", "_fhog_stack_kernel")]) is False
+    monkeypatch.setenv("ADTRACK_KERNEL_BUNDLE", "pentium")
+    assert kernel_bundle.host_target()[0] is None and "pentium" in kernel_bundle.host_target()[1]
+    monkeypatch.setenv("ADTRACK_KERNEL_BUNDLE", "auto")
+    best = next((t for t in kernel_bundle.TARGETS if _host_has(t)), None)
+    assert kernel_bundle.host_target()[0] == best
 
 
 _SEEDED_FIRST_FRAMES = """
@@ -70,18 +86,17 @@ print(json.dumps({"seeded": ok, "compiled": first_frame, "digests": digests}))
 """
 
 
-def _not_runnable_here() -> str | None:
-    """Why this machine cannot run the bundle's code at all (an AVX-512 CPU can, when told to)."""
-    reason = kernel_bundle._host_reason()
-    return None if reason is None or reason.startswith("AVX-512") else reason
-
-
-@pytest.mark.skipif(_not_runnable_here() is not None, reason=f"cannot run the bundle: {_not_runnable_here()}")
-def test_seeded_cache_compiles_no_first_frame_kernel_and_tracks_the_pinned_bits(tmp_path: Path) -> None:
+@pytest.mark.parametrize("target", list(kernel_bundle.TARGETS))
+def test_seeded_cache_compiles_no_first_frame_kernel_and_tracks_the_pinned_bits(
+    target: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    if not _host_has(target):
+        pytest.skip(f"this machine cannot run {target} code")
+    monkeypatch.setenv("ADTRACK_KERNEL_BUNDLE", target)
     ok, why = kernel_bundle.bundle_usable()
-    if not ok and not why.startswith("AVX-512"):
+    if not ok:
         pytest.skip(f"the bundle is not for this environment: {why}")
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path), ADTRACK_KERNEL_BUNDLE="always",
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path), ADTRACK_KERNEL_BUNDLE=target,
                ADTRACK_PRECOMPILE="0")
     names = ",".join(json.loads(compile_cache.MANIFEST.read_text()))
     out = subprocess.run([sys.executable, "-c", _SEEDED_FIRST_FRAMES, names], env=env, check=True,
