@@ -333,9 +333,16 @@ def cold_start(repeat: int, how: str) -> None:
     """Seconds from process start to the first box of adtrack, in fresh processes with an empty
     temporary NUMBA_CACHE_DIR (a new machine), then again with the cache they left (warm). ``how``:
     ``cli`` compiles first as the CLI does, ``library`` is ``create``, ``init`` and ``update`` alone
-    (``init`` compiles on all cores), ``lazy`` the same with ADTRACK_PRECOMPILE=0 (one kernel at a time)."""
+    (``init`` compiles on all cores), ``lazy`` the same with ADTRACK_PRECOMPILE=0 (one kernel at a time).
+    Where the CPU can run a shipped kernel bundle (:mod:`adtrack.kernel_bundle`) it is seeded first;
+    ADTRACK_KERNEL_BUNDLE=off measures the compile."""
+    from adtrack import kernel_bundle
+
     print(f"cold start to the first box of adtrack ({how}), wall and CPU seconds (CPU of this "
           "process + of its children)")
+    usable, why = kernel_bundle.bundle_usable()
+    print(f"  shipped kernels: {kernel_bundle.host_target()[0]} bundle seeded" if usable
+          else f"  shipped kernels not used ({why}): compiled here")
     for mode in ("day", "night"):
         for r in range(repeat):
             with tempfile.TemporaryDirectory(prefix="nc-cold-") as cache:
