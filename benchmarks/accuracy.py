@@ -18,11 +18,13 @@ from __future__ import annotations
 
 import argparse
 import ast
+import math
 import os
 import sys
 import time
 from collections.abc import Sequence as Seq
 from dataclasses import dataclass
+from functools import lru_cache
 
 # numba refuses a changed NUMBA_NUM_THREADS once its threads run, so only set it before the import
 if "numba" not in sys.modules:
@@ -94,23 +96,70 @@ NIGHT_RENDERINGS: dict[str, dict[str, float]] = {
 CONDITIONS = ("day", *NIGHT_RENDERINGS, "night_isp", "night_lights")
 
 
+# The renderings below use only operations with the same bits on every CPU (numpy's float power and
+# exp are SVML on AVX-512 CPUs, OpenCV's float blur picks SIMD code per CPU): powers of the 256 pixel
+# values and the Gaussians' 1-D factors by the C library, IEEE arithmetic elsewhere, scipy's blur,
+# and the gamma encoding by thresholds; so the scores on them are the same on every machine.
+
+
+def _decode_lut(gamma: float) -> np.ndarray:
+    """``(v / 255) ** gamma`` for the 256 values of ``v`` (float32)."""
+    return np.array([math.pow(v / 255.0, gamma) for v in range(256)]).astype(np.float32)
+
+
+@lru_cache(maxsize=4)
+def _encode_tables(gamma: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per bin of float32 bit patterns (the top 19 bits, relative width 2^-10): the number of
+    thresholds at or below the bin's start, and the one threshold inside it (inf if none); the
+    thresholds are at least 0.8% apart, so a bin holds one at most."""
+    thresholds = np.array([math.pow((k - 0.5) / 255.0, gamma) for k in range(1, 256)])
+    n_bins = (int(np.float32(1.0).view(np.uint32)) >> 13) + 2
+    starts = (np.arange(n_bins + 1, dtype=np.uint32) << 13).view(np.float32).astype(np.float64)
+    count = np.searchsorted(thresholds, starts, side="right")
+    if np.any(np.diff(count) > 1):
+        raise AssertionError("two gamma thresholds in one bin")
+    inner = np.full(n_bins, np.inf)
+    has = np.flatnonzero(np.diff(count) == 1)  # a threshold in (start_b, start_b+1]
+    inner[has] = thresholds[count[has]]
+    return count[:-1].astype(np.uint8), inner
+
+
+def _encode(v: np.ndarray, gamma: float) -> np.ndarray:
+    """``round(255 v ** (1 / gamma))`` of linear float32 values ``v`` in [0, 1], as uint8: the number
+    of the 255 thresholds ``((k - 1/2) / 255) ** gamma`` at or below ``v`` (exact, by two lookups)."""
+    count, inner = _encode_tables(gamma)
+    bins = np.ascontiguousarray(v, dtype=np.float32).view(np.uint32) >> 13
+    return count[bins] + (v >= inner[bins])
+
+
+def _jpeg(rgb: np.ndarray, quality: int) -> np.ndarray:
+    import cv2  # libjpeg-turbo's integer DCTs: the same bytes on every CPU
+
+    ok, buf = cv2.imencode(".jpg", rgb[:, :, ::-1], [cv2.IMWRITE_JPEG_QUALITY, quality])
+    return np.ascontiguousarray(cv2.imdecode(buf, cv2.IMREAD_COLOR)[:, :, ::-1])
+
+
 def night_isp(frame: np.ndarray, seed: int = 0) -> np.ndarray:
     """Another night camera: exposure cut to 4%, noise (shot + read) blurred by demosaicing/ISP
     denoising (correlated over ~2 px), auto gain x1.5, a cold (LED/moonlight) cast, gamma 2.4, then JPEG
     quality 75. Deterministic for ``seed``; not :func:`adtrack.synthetic.low_light`'s model."""
-    import cv2
+    return _jpeg(night_isp_raw(frame, seed), 75)
+
+
+def night_isp_raw(frame: np.ndarray, seed: int = 0) -> np.ndarray:
+    """:func:`night_isp` before the JPEG round trip."""
+    from scipy.ndimage import gaussian_filter
 
     rng = np.random.default_rng([seed, 7])
-    lin = (frame.astype(np.float32) / np.float32(255.0)) ** np.float32(2.4) * np.float32(0.04)
+    lin = _decode_lut(2.4)[frame] * np.float32(0.04)
     lin *= np.array([0.8, 1.0, 1.2], np.float32)
     sigma = np.sqrt(lin / np.float32(3000.0) + np.float32(0.004) ** 2)
     noise = rng.standard_normal(lin.shape, dtype=np.float32)
-    noise = cv2.GaussianBlur(noise, (0, 0), 1.0) * np.float32(2.0)  # correlated, std restored roughly
-    chroma = cv2.GaussianBlur(rng.standard_normal(lin.shape[:2], dtype=np.float32), (0, 0), 3.0)
+    # correlated, std restored roughly; "mirror" is OpenCV's default border (reflect-101)
+    noise = gaussian_filter(noise, (1.0, 1.0, 0.0), mode="mirror") * np.float32(2.0)
+    chroma = gaussian_filter(rng.standard_normal(lin.shape[:2], dtype=np.float32), 3.0, mode="mirror")
     v = np.clip((lin + sigma * noise + np.float32(0.002) * chroma[:, :, None]) * np.float32(1.5), 0, 1)
-    out = np.clip(np.round(v ** np.float32(1 / 2.4) * 255.0), 0, 255).astype(np.uint8)
-    ok, buf = cv2.imencode(".jpg", out[:, :, ::-1], [cv2.IMWRITE_JPEG_QUALITY, 75])
-    return np.ascontiguousarray(cv2.imdecode(buf, cv2.IMREAD_COLOR)[:, :, ::-1])
+    return _encode(v, 2.4)
 
 
 def night_lights(frame: np.ndarray, index: int, seed: int = 0) -> np.ndarray:
@@ -119,28 +168,31 @@ def night_lights(frame: np.ndarray, index: int, seed: int = 0) -> np.ndarray:
     slowly across the frame as a moving camera sees them, so a target crosses light and shadow; then
     shot and read noise, gamma 2.2 and JPEG quality 80. The pools depend on ``seed`` (one layout per
     sequence), the noise on ``index``. Not :func:`adtrack.synthetic.low_light`'s model."""
-    import cv2
+    return _jpeg(night_lights_raw(frame, index, seed), 80)
 
+
+def night_lights_raw(frame: np.ndarray, index: int, seed: int = 0) -> np.ndarray:
+    """:func:`night_lights` before the JPEG round trip."""
     h, w = frame.shape[:2]
     layout = np.random.default_rng([seed, 11])
     centres = layout.random((4, 2)) * np.array([h, w])
     drift = (layout.random((4, 2)) - 0.5) * np.array([h, w]) * 0.004  # pixels per frame
     strength = 0.03 + 0.12 * layout.random(4)
-    ys, xs = np.mgrid[0:h, 0:w].astype(np.float32)
-    radius = np.float32(h / 4.0)
-    light = np.zeros((h, w), np.float32)
+    two_r2 = 2.0 * (h / 4.0) ** 2
+    light = np.zeros((h, w))
     for (cy, cx), (dy, dx), k in zip(centres, drift, strength, strict=True):
         py, px = (cy + dy * index) % h, (cx + dx * index) % w
-        light += np.float32(k) * np.exp(-((ys - py) ** 2 + (xs - px) ** 2) / (2 * radius * radius))
-    illum = light[:, :, None] * np.array([1.0, 0.72, 0.4], np.float32)
+        # exp(-(dy^2 + dx^2) / 2r^2) as the product of its two 1-D factors
+        gy = np.array([math.exp(-((y - py) ** 2) / two_r2) for y in range(h)])
+        gx = np.array([math.exp(-((x - px) ** 2) / two_r2) for x in range(w)])
+        light += k * np.outer(gy, gx)
+    illum = light.astype(np.float32)[:, :, None] * np.array([1.0, 0.72, 0.4], np.float32)
     illum += np.array([0.003, 0.004, 0.006], np.float32)
-    lin = (frame.astype(np.float32) / np.float32(255.0)) ** np.float32(2.2) * illum
+    lin = _decode_lut(2.2)[frame] * illum
     rng = np.random.default_rng([seed, index, 13])
     sigma = np.sqrt(lin / np.float32(4000.0) + np.float32(0.003) ** 2)
     v = np.clip(lin + sigma * rng.standard_normal(lin.shape, dtype=np.float32), 0, 1)
-    out = np.clip(np.round(v ** np.float32(1 / 2.2) * 255.0), 0, 255).astype(np.uint8)
-    ok, buf = cv2.imencode(".jpg", out[:, :, ::-1], [cv2.IMWRITE_JPEG_QUALITY, 80])
-    return np.ascontiguousarray(cv2.imdecode(buf, cv2.IMREAD_COLOR)[:, :, ::-1])
+    return _encode(v, 2.2)
 
 
 def _frames(seq: Sequence, n: int, condition: str) -> list[np.ndarray]:

@@ -8,6 +8,7 @@ the camera pans slowly. :func:`low_light` renders any frame as a low-light camer
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -83,10 +84,11 @@ def _render_low_light(frame, to_signal, to_uint8, quantiles, u16, inv_full_well,
 
 @lru_cache(maxsize=8)
 def _luts(cfg: LowLightConfig) -> tuple[np.ndarray, np.ndarray]:
+    # the C library's pow, not numpy's float power (SVML on AVX-512 CPUs: other last bits)
     levels = np.arange(256, dtype=np.float64) / 255.0
-    linear = levels**cfg.gamma * cfg.exposure
+    linear = np.array([math.pow(v, cfg.gamma) for v in levels.tolist()]) * cfg.exposure
     to_signal = np.stack([linear * c for c in cfg.cast]).astype(np.float32)  # (3, 256)
-    encode = np.linspace(0.0, 1.0, _OUT_LEVELS) ** (1.0 / cfg.gamma)
+    encode = np.array([math.pow(v, 1.0 / cfg.gamma) for v in np.linspace(0.0, 1.0, _OUT_LEVELS).tolist()])
     to_uint8 = np.clip(np.round(encode * 255.0), 0, 255).astype(np.uint8)
     return to_signal, to_uint8
 
