@@ -34,6 +34,7 @@ if "numba" not in sys.modules:
 import numpy as np  # noqa: E402
 
 import adtrack  # noqa: E402
+from adtrack.cf import libm  # noqa: E402
 from adtrack.datasets.loaders import shared_sequences  # noqa: E402
 from adtrack.datasets.sequence import Sequence  # noqa: E402
 from adtrack.evaluation.metrics import SequenceScore, aggregate, evaluate_sequence  # noqa: E402
@@ -102,6 +103,7 @@ CONDITIONS = ("day", *NIGHT_RENDERINGS, "night_isp", "night_lights")
 # and the gamma encoding by thresholds; so the scores on them are the same on every machine.
 
 
+@lru_cache(maxsize=4)
 def _decode_lut(gamma: float) -> np.ndarray:
     """``(v / 255) ** gamma`` for the 256 values of ``v`` (float32)."""
     return np.array([math.pow(v / 255.0, gamma) for v in range(256)]).astype(np.float32)
@@ -183,8 +185,8 @@ def night_lights_raw(frame: np.ndarray, index: int, seed: int = 0) -> np.ndarray
     for (cy, cx), (dy, dx), k in zip(centres, drift, strength, strict=True):
         py, px = (cy + dy * index) % h, (cx + dx * index) % w
         # exp(-(dy^2 + dx^2) / 2r^2) as the product of its two 1-D factors
-        gy = np.array([math.exp(-((y - py) ** 2) / two_r2) for y in range(h)])
-        gx = np.array([math.exp(-((x - px) ** 2) / two_r2) for x in range(w)])
+        dy2, dx2 = (np.arange(h) - py) ** 2, (np.arange(w) - px) ** 2
+        gy, gx = libm.exp(-dy2 / two_r2), libm.exp(-dx2 / two_r2)
         light += k * np.outer(gy, gx)
     illum = light.astype(np.float32)[:, :, None] * np.array([1.0, 0.72, 0.4], np.float32)
     illum += np.array([0.003, 0.004, 0.006], np.float32)

@@ -23,7 +23,8 @@ contents="$WORK/contents.txt"
 missing=0
 for member in adtrack/data/CNnorm_32768x10_float32.npy adtrack/data/COLORNAMES.md \
         adtrack/data/uav123_subsequences.json adtrack/data/first_frame_kernels.json \
-        adtrack/data/kernels_haswell.zip adtrack/data/kernels_skylake-avx512.zip adtrack/data/pinned_digests.json adtrack/vot.py \
+        adtrack/data/kernels_haswell.zip adtrack/data/kernels_skylake-avx512.zip \
+        adtrack/data/pinned_digests.json adtrack/vot.py \
         adtrack/integrations/got10k.py; do
     if grep -q "^$member " "$contents"; then
         echo "  has $member"
@@ -49,7 +50,8 @@ else
     echo "running the demo (unshare -n is not available: network not cut off)"
 fi
 cd "$WORK"
-"$WORK/venv/bin/python" -m adtrack.kernel_bundle --check || true  # whether this machine uses the shipped kernels
+# whether this machine uses the shipped kernels (exit 1 when it compiles them instead)
+"$WORK/venv/bin/python" -m adtrack.kernel_bundle || true
 start=$(date +%s.%N)
 env -u PYTHONPATH -u ADTRACK_CN_TABLE ADTRACK_SHARED=/nonexistent NUMBA_CACHE_DIR="$WORK/numba-cache" \
     "${offline[@]}" "$WORK/venv/bin/adtrack" demo --frames "${FRAMES:-30}" --out "$WORK/demo"

@@ -168,10 +168,11 @@ def prepare(tracker_names: list[str]) -> None:
     all cores (:func:`precompile`); nothing when they are cached or the trackers are OpenCV's."""
     if all(name.startswith("opencv") for name in tracker_names) or kernels_cached():
         return
-    if seed_from_bundle([name for name in tracker_names if not name.startswith("opencv")]):
+    numba_trackers = [name for name in tracker_names if not name.startswith("opencv")]
+    if seed_from_bundle(numba_trackers):
         return
     note_if_compiling(tracker_names)
-    precompile([name for name in tracker_names if not name.startswith("opencv")])
+    precompile(numba_trackers)
 
 
 _ensured: set[str] = set()

@@ -158,9 +158,10 @@ def _compare_with_pinned(names: Sequence[str]) -> int:
     native = box_digests({t: {} for t in names}, pinned["frames"])
     print(f"pinned digests recorded on: {pinned['recorded_on']}")
     width = max(len(k) for k in native)
+    recorded = {**pinned["exact"], **pinned["state"]}
     boxes_same = state_same = True
     for key, digest in native.items():
-        expected = {**pinned["exact"], **pinned["state"]}.get(key)
+        expected = recorded.get(key)
         if expected is None:
             print(f"{key:<{width}}  {digest:<20}  (not pinned)")
             continue
