@@ -10,6 +10,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from .cf.reductions import region_mean_std
 from .errors import BadFrameError
 from .jit import njit
 from .rounding import matlab_round_int
@@ -49,9 +50,8 @@ def _band(
     if d.ndim != 2 or d.size == 0:
         raise BadFrameError(f"mask needs a non-empty HxW delta map, got shape {d.shape}")
     rows, cols = centre_region(d.shape, target_hw, ratio)
-    centre = d[rows, cols].astype(np.float64)
-    me = float(centre.mean())
-    sig = float(centre.std(ddof=1)) if centre.size > 1 else 0.0
+    # numpy's float64 mean and N-1 std of the region, bit for bit, in one compiled pass
+    me, sig = region_mean_std(d, rows.start, rows.stop, cols.start, cols.stop)
     return d, me - k * sig, me + k * sig
 
 

@@ -17,13 +17,16 @@ Both return the unconstrained filters g and g_m (not h), as the code does.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
+from ..jit import njit
 from . import admm
-from .admm import g_step, l_step, next_mu, sum_xx
+from .admm import _g_and_q_c64_fm, _sum_xx_c64, g_step, l_step, next_mu, sum_xx
+from .matmul import _support_chain
 
 Schedule = Literal["reference", "paper"]
 
@@ -125,13 +128,14 @@ def train_dual(
 class _FastFilter:
     """One filter's spectra and penalty in :func:`_train_dual_fast`; every buffer is written in place.
 
-    ``h``, ``l`` and ``q`` are scratch (from ``workspace`` when given): while ``fresh`` (h = l = 0)
-    no kernel reads them, the first H step overwrites h and the first L step sets l = mu (g - h).
-    An L step is deferred into the filter's next G step (``pending_l``: its mu and whether l was 0).
-    ``g`` is returned to the caller, so it is always a new array (allocated by :func:`_train_dual_fast`).
+    ``h``, ``l``, ``q`` and ``s_xx`` are scratch (from ``workspace`` when given): until the filter's
+    first step (h = l = 0) no kernel reads h or l, the first H step overwrites h and the first L step
+    sets l = mu (g - h); an L step is deferred into the filter's next G step
+    (:func:`_dual_schedule_kernel` runs them all). ``g`` is returned to the caller, so it is always a
+    new array (allocated by :func:`_train_dual_fast`).
     """
 
-    __slots__ = ("xf", "s_xx", "g", "q", "h", "l", "mu", "lam", "fresh", "pending_l")
+    __slots__ = ("xf", "s_xx", "g", "q", "h", "l", "mu", "lam")
 
     def __init__(self, xf: np.ndarray, mu: float, lam: float, workspace: dict | None, role: str,
                  transposed: bool = False) -> None:
@@ -148,11 +152,9 @@ class _FastFilter:
             if workspace is not None:
                 workspace[key] = bufs
         self.q, self.h, self.l, s_xx = bufs
-        self.s_xx = admm.sum_xx_c64(xf, out=s_xx)
+        self.s_xx = s_xx  # sum_c |xf|^2, written by _dual_schedule_kernel first
         self.mu = mu
         self.lam = lam
-        self.fresh = True  # h = l = 0 until its first step
-        self.pending_l: tuple[float, bool] | None = None
 
 
 def _train_dual_fast(
@@ -174,12 +176,12 @@ def _train_dual_fast(
     the L steps folded into the next G step of the same
     filter (one pass fewer over l, g and h), and no H or L step whose result no later step
     reads (the filters' last multiplier updates, the context filter's last H step): only g is
-    returned, so those cannot change it.
+    returned, so those cannot change it. The whole schedule runs in one compiled call
+    (:func:`_dual_schedule_kernel`: no Python between the steps).
     """
     T = float(size_hw[0] * size_hw[1])
     transform = admm.support_transform(size_hw, support_hw, np.complex64, s.h_step_order)
     hq_t = transform.transposed_layout
-    h_step = transform.transposed if hq_t else transform
     yf = np.ascontiguousarray(yf, dtype=np.complex64)
     ctx = _FastFilter(model_xf, s.mu, s.lam, workspace, "context", hq_t)
     tgt = (_FastFilter(model_xf_m, s.mu_target, s.lam_target, workspace, "target", hq_t)
@@ -187,49 +189,110 @@ def _train_dual_fast(
     eta = s.eta
     if tgt is None and eta != 0.0:
         raise ValueError("the context filter cannot be trained alone with a mutual constraint eta != 0")
-    # (filter, coupled filter, filter whose live mu the multiplier update uses; None = its own)
-    steps: list[tuple[_FastFilter, _FastFilter | None, _FastFilter | None]] = []
-    lm_from = None if s.fix_lm_penalty else ctx  # the reference updates l_m with the context mu
-    if s.schedule == "reference":
-        for i in range(s.iterations):
-            steps.append((ctx, tgt, None))
-            if i == 0 and tgt is not None:
-                steps.extend((tgt, ctx, lm_from) for _ in range(s.iterations_target))
-    elif s.schedule == "paper":
-        for e in range(max(s.iterations, s.iterations_target if tgt is not None else 0)):
-            if e < s.iterations:
-                steps.append((ctx, tgt, None))
-            if tgt is not None and e < s.iterations_target:
-                steps.append((tgt, ctx, lm_from))
-    else:
-        raise ValueError(f"unknown ADMM schedule {s.schedule!r}; expected 'reference' or 'paper'")
-    for f in (ctx, tgt):
+    table = _schedule_table(s.schedule, s.iterations, s.iterations_target if tgt is not None else None,
+                            s.fix_lm_penalty)
+    for k, f in enumerate((ctx, tgt)):
         if f is not None:
             # a filter with no step returns g = 0, as the plain path; otherwise its first G step writes g
-            f.g = np.empty_like(f.xf) if any(g is f for g, _, _ in steps) else np.zeros_like(f.xf)
-    # whether a later step reads this step's l (a later step of the same filter) or h (also: a later
-    # step coupled to this filter), found in one backward pass
-    needs: list[tuple[bool, bool]] = []
+            f.g = np.empty_like(f.xf) if bool((table[0] == k).any()) else np.zeros_like(f.xf)
+    t = tgt if tgt is not None else ctx  # no target: its arrays are never read (no step names it)
+    chain = transform._chain
+    lead = chain._wh if hq_t else chain._h
+    _dual_schedule_kernel(
+        ctx.xf, ctx.s_xx, ctx.h, ctx.l, ctx.g, ctx.q, t.xf, t.s_xx, t.h, t.l, t.g, t.q, yf,
+        *chain.planes(), lead, *table, T, float(eta), float(ctx.mu), float(t.mu), float(ctx.lam),
+        float(t.lam), float(s.beta), float(s.mu_max), hq_t)
+    return ctx.g, (tgt.g if tgt is not None else None)
+
+
+@functools.lru_cache(maxsize=16)
+def _schedule_table(schedule: str, iterations: int, iterations_target: int | None,
+                    fix_lm_penalty: bool) -> tuple[np.ndarray, ...]:
+    """The steps of one training as the arrays :func:`_dual_schedule_kernel` runs (0 = the context
+    filter, 1 = the target filter; ``iterations_target`` None: no target filter). Per step: the
+    filter; the coupled filter (-1 none); whether a later step reads its h and its l (a later step
+    of the same filter reads l; h also a later step coupled to it: no H or L step whose result no
+    later step reads); the filter whose live mu its multiplier update uses (-1 its own; the
+    reference updates l_m with the context mu). Read-only arrays (cached)."""
+    has_tgt = iterations_target is not None
+    n_tgt = iterations_target or 0
+    lm_from = -1 if fix_lm_penalty else 0
+    steps: list[tuple[int, int, int]] = []  # (filter, coupled filter, mu's filter)
+    if schedule == "reference":
+        for i in range(iterations):
+            steps.append((0, 1 if has_tgt else -1, -1))
+            if i == 0 and has_tgt:
+                steps.extend((1, 0, lm_from) for _ in range(n_tgt))
+    elif schedule == "paper":
+        for e in range(max(iterations, n_tgt)):
+            if e < iterations:
+                steps.append((0, 1 if has_tgt else -1, -1))
+            if has_tgt and e < n_tgt:
+                steps.append((1, 0, lm_from))
+    else:
+        raise ValueError(f"unknown ADMM schedule {schedule!r}; expected 'reference' or 'paper'")
+    n = len(steps)
+    who = np.array([f for f, _, _ in steps], np.int64).reshape(n)
+    other = np.array([o for _, o, _ in steps], np.int64).reshape(n)
+    l_from = np.array([m for _, _, m in steps], np.int64).reshape(n)
+    need_h = np.zeros(n, np.bool_)
+    need_l = np.zeros(n, np.bool_)
     later_f: set[int] = set()
     later_o: set[int] = set()
-    for f, other, _ in reversed(steps):
-        need_l = id(f) in later_f
-        need_h = need_l or id(f) in later_o
-        needs.append((need_h, need_l))
-        later_f.add(id(f))
-        if other is not None:
-            later_o.add(id(other))
-    needs.reverse()
-    for (f, other, l_from), (need_h, need_l) in zip(steps, needs, strict=True):
-        coupled = other is not None and not other.fresh  # a zero h_other adds nothing to q
-        l_mu, l_zero = f.pending_l if f.pending_l is not None else (None, False)
-        admm.g_and_q_step_fm(f.xf, yf, f.h, f.l, f.s_xx, f.mu, T, eta / T if coupled else 0.0,
-                             other.h if coupled else None, f.g, f.q, f.fresh, l_mu, l_zero, hq_t)
-        f.pending_l = None
-        if need_h:
-            h_step(f.q, T / (f.mu * T + eta + f.lam), f.h)
-        if need_l:  # l += mu (g - h) with this step's g and h, applied by the filter's next G step
-            f.pending_l = (f.mu if l_from is None else l_from.mu, f.fresh)
-        f.fresh = False
-        f.mu = next_mu(f.mu, s.beta, s.mu_max)
-    return ctx.g, (tgt.g if tgt is not None else None)
+    for i in range(n - 1, -1, -1):  # one backward pass
+        need_l[i] = steps[i][0] in later_f
+        need_h[i] = need_l[i] or steps[i][0] in later_o
+        later_f.add(steps[i][0])
+        if steps[i][1] >= 0:
+            later_o.add(steps[i][1])
+    for arr in (who, other, need_h, need_l, l_from):
+        arr.flags.writeable = False
+    return who, other, need_h, need_l, l_from
+
+
+@njit
+def _dual_schedule_kernel(xf0, sxx0, h0, l0, g0, q0, xf1, sxx1, h1, l1, g1, q1, yf,
+                          p1_re, p1_im, p2_re, p2_im, p3_re, p3_im, p4_re, p4_im, lead,
+                          who, other, need_h, need_l, l_from, T, eta, mu0, mu1, lam0, lam1, beta,
+                          mu_max, hq_t):  # pragma: no cover - numba
+    # the loop of _train_dual_fast's steps in one call, with the arithmetic of its Python: mu, the
+    # coupling c = eta / T and the H step's factor T / (mu T + eta + lam) in float64, rounded to
+    # float32 where admm.g_and_q_step_fm and SupportChain.__call__ round them; the G + H-input
+    # kernel and the H step's chain are the same compiled functions
+    f32 = np.float32
+    _sum_xx_c64(xf0, sxx0)
+    if (who == 1).any():
+        _sum_xx_c64(xf1, sxx1)
+    mu = np.array([mu0, mu1])
+    lam = np.array([lam0, lam1])
+    fresh = np.ones(2, np.bool_)
+    pending = np.zeros(2, np.bool_)
+    pending_zero = np.zeros(2, np.bool_)
+    pending_mu = np.zeros(2)
+    for i in range(who.shape[0]):
+        f = who[i]
+        o = other[i]
+        if f == 0:
+            xf, sxx, h, lv, g, q = xf0, sxx0, h0, l0, g0, q0
+        else:
+            xf, sxx, h, lv, g, q = xf1, sxx1, h1, l1, g1, q1
+        coupled = o >= 0 and not fresh[o]
+        c_other = f32(eta / T) if coupled else f32(0.0)
+        h_other = h
+        if coupled and eta / T != 0.0:
+            h_other = h0 if o == 0 else h1
+        l_mu = f32(pending_mu[f]) if pending[f] else f32(0.0)
+        _g_and_q_c64_fm(xf, yf, h, lv, sxx, f32(mu[f]), f32(T), c_other, h_other, fresh[f], pending[f],
+                        l_mu, pending_zero[f], hq_t, g, q)
+        pending[f] = False
+        if need_h[i]:
+            factor = f32(T / (mu[f] * T + eta + lam[f]))
+            qv = q.reshape(-1).view(np.float32).reshape(lead, -1)
+            hv = h.reshape(-1).view(np.float32).reshape(lead, -1)
+            _support_chain(p1_re, p1_im, qv, p2_re, p2_im, p3_re, p3_im, p4_re, p4_im, factor, hv)
+        if need_l[i]:
+            pending[f] = True
+            pending_mu[f] = mu[f] if l_from[i] < 0 else mu[l_from[i]]
+            pending_zero[f] = fresh[f]
+        fresh[f] = False
+        mu[f] = min(beta * mu[f], mu_max)

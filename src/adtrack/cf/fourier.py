@@ -27,6 +27,11 @@ try:
 except ImportError:  # pragma: no cover - ducc0 is a declared dependency
     _ducc = None
 
+try:  # the C++ transforms scipy.fft's functions end in: called directly, they skip its dispatch
+    from scipy.fft._pocketfft import pypocketfft as _pfft
+except ImportError:  # pragma: no cover - a scipy that moved it: its public functions, the same calls
+    _pfft = None
+
 _AXES = (0, 1)
 FFT_BACKENDS = ("ducc0", "scipy")
 _backend = "scipy"  # the same bits on every x86-64 CPU (see the module docstring)
@@ -66,6 +71,18 @@ def _into(result: np.ndarray, out: np.ndarray | None) -> np.ndarray:
     return out
 
 
+_REAL = (np.dtype(np.float32), np.dtype(np.float64))
+_CPLX = (np.dtype(np.complex64), np.dtype(np.complex128))
+
+
+def _direct(x: object, dtypes: tuple[np.dtype, ...], min_ndim: int = 2) -> bool:
+    """Whether ``x`` goes to pocketfft as scipy.fft would pass it (a native, aligned array of one of
+    ``dtypes``: scipy's ``_asfarray`` returns such an array unchanged): its result is then the same
+    call's, bit for bit, without scipy's uarray dispatch and argument handling (about 10 us a call)."""
+    return (_pfft is not None and type(x) is np.ndarray and x.dtype in dtypes  # type: ignore[union-attr]
+            and x.flags.aligned and x.ndim >= min_ndim)  # type: ignore[union-attr]
+
+
 def fft2(x: np.ndarray, axes: Sequence[int] = _AXES, out: np.ndarray | None = None) -> np.ndarray:
     """Full 2-D FFT over ``axes``; ``out`` (optional) receives it and may be ``x`` (then in place)."""
     if _backend == "ducc0":
@@ -84,6 +101,8 @@ def rfft2(x: np.ndarray, axes: Sequence[int] = _AXES) -> np.ndarray:
     """Half spectrum of a real array over ``axes``: the last of them shrinks to n//2 + 1."""
     if _backend == "ducc0":
         return _ducc.r2c(_floating(x), axes=tuple(axes), forward=True, nthreads=1)
+    if axes is _AXES and _direct(x, _REAL):
+        return _pfft.r2c(x, _AXES, True, 0, None, 1)  # scipy.fft.rfft2: forward, unscaled
     return sfft.rfft2(x, axes=axes, workers=1)
 
 
@@ -92,7 +111,11 @@ def irfft2(x: np.ndarray, size_hw: tuple[int, int], axes: Sequence[int] = _AXES)
     if _backend == "ducc0":
         return _ducc.c2r(_complex(x), axes=tuple(axes), lastsize=int(size_hw[1]), forward=False,
                          inorm=2, nthreads=1)
-    return sfft.irfft2(x, s=(int(size_hw[0]), int(size_hw[1])), axes=axes, workers=1)
+    h, w = int(size_hw[0]), int(size_hw[1])
+    if axes is _AXES and _direct(x, _CPLX) and x.shape[0] == h and x.shape[1] == w // 2 + 1 and h > 0 \
+            and w > 0:
+        return _pfft.c2r(x, _AXES, w, False, 2, None, 1)  # scipy.fft.irfft2: backward, divided by h w
+    return sfft.irfft2(x, s=(h, w), axes=axes, workers=1)
 
 
 def fft(x: np.ndarray, axis: int = -1) -> np.ndarray:
@@ -106,6 +129,8 @@ def ifft(x: np.ndarray, axis: int = -1) -> np.ndarray:
     """1-D inverse FFT along ``axis`` (divided by its length)."""
     if _backend == "ducc0":
         return _ducc.c2c(_floating(x), axes=(axis,), forward=False, inorm=2, nthreads=1)
+    if _direct(x, _CPLX, 1):
+        return _pfft.c2c(x, (axis,), False, 2, None, 1)  # scipy.fft.ifft: backward, divided by n
     return sfft.ifft(x, axis=axis, workers=1)
 
 

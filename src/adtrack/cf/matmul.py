@@ -294,6 +294,14 @@ class SupportChain:
         self._mats = (*_planes(inv_y), *_planes(inv_x), *_planes(fwd_x), *_planes(fwd_y))
         self._sr, self._sc, self._wh, self._h = inv_y.shape[0], inv_x.shape[0], inv_x.shape[1], fwd_y.shape[0]
 
+    def planes(self) -> tuple[np.ndarray, ...]:
+        """The real and imaginary float32 planes of the four matrices in :func:`_support_chain`'s
+        argument order for this chain's order (for kernels that run the chain themselves)."""
+        iy_re, iy_im, ix_re, ix_im, fx_re, fx_im, fy_re, fy_im = self._mats
+        if self.order == "columns":
+            return ix_re, ix_im, iy_re, iy_im, fy_re, fy_im, fx_re, fx_im
+        return iy_re, iy_im, ix_re, ix_im, fx_re, fx_im, fy_re, fy_im
+
     def __call__(self, q: np.ndarray, factor: float, out: np.ndarray) -> np.ndarray:
         """``q`` and ``out`` C-contiguous complex64, (H, Wh, C) (``order="rows"``) or (Wh, H, C)
         (``order="columns"``); returns ``out``."""

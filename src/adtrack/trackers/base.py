@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from typing import Any, ClassVar
@@ -63,6 +64,11 @@ class Tracker(ABC):
 
 def _sanitise(raw: Sequence[float], previous: Box | None) -> Box:
     """Never hand out NaN, inf or a non-positive size: fall back to the previous box."""
+    if type(raw) is tuple and len(raw) == 4 and all(type(v) is float for v in raw):  # the usual case
+        if all(map(math.isfinite, raw)) and raw[2] > 0 and raw[3] > 0:
+            return Box(*raw)
+        assert previous is not None
+        return previous
     values = np.asarray(raw, dtype=np.float64).reshape(-1)
     if values.size == 4 and np.all(np.isfinite(values)) and values[2] > 0 and values[3] > 0:
         return Box(*(float(v) for v in values))
