@@ -14,11 +14,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..features.fhog import fhog_stack
+from ..features.fhog import _approx_code, _bins_table, _fhog_stack_kernel, fhog_num_channels, fhog_stack
 from ..jit import njit
 from .lanes import blend_conj, blend_mirrored, cmul_add
 from .matmul import matmul
-from .resize_cv24 import resize_cv24_crop, resize_cv24_many
+from .resize_cv24 import _flat_source, _resize_many, resize_cv24_crop, resize_cv24_many
 from .sampling import _resize_area_many, area_scales, crop, mex_resize
 from .scale_plain import PlainScaleSteps, constant_indices
 
@@ -31,7 +31,7 @@ class FastScaleSteps(PlainScaleSteps):
     channels) leave the sample one crop at a time, as :class:`PlainScaleSteps` takes it, but each
     crop resized by the compiled paths."""
 
-    __slots__ = ("_batched",)
+    __slots__ = ("_batched", "_n_feat")
 
     def __init__(self, scale_filter: ScaleFilter, batched: bool) -> None:
         super().__init__(scale_filter)
@@ -40,6 +40,8 @@ class FastScaleSteps(PlainScaleSteps):
         n = f.config.num_scales
         mh, mw = (int(v) for v in f.scale_model_sz)
         f._stack = np.empty((n, mh, mw, 3), dtype=np.uint8) if batched else None
+        cell = f.config.cell_size
+        self._n_feat = (mh // cell) * (mw // cell) * fhog_num_channels(9) if 1 <= cell <= min(mh, mw) else 0
 
     def describe(self, patch: np.ndarray) -> np.ndarray:
         f = self._f
@@ -100,6 +102,17 @@ class FastScaleSteps(PlainScaleSteps):
             if h < 2 or w < 2 or constant_indices(image, pos, max_sz):
                 return f.zero_sample()
             top, left = math.floor(pos[0]) - h // 2, math.floor(pos[1]) - w // 2
+            stack = f._stack
+            if stack is not None and stack.shape[3] == image.shape[2] and self._n_feat > 0:
+                # _batched_sample's steps in one compiled call (the same kernels, no Python between)
+                flat, rs, ps = _flat_source(image)
+                xs = np.empty((self._n_feat, len(factors)), np.float32)
+                _frame_sample_kernel(flat, rs, ps, image.shape[0], image.shape[1], image.shape[2],
+                                     f.base_target_sz, np.ascontiguousarray(factors, np.float64),
+                                     top + h // 2, left + w // 2, stack, _bins_table(9),
+                                     int(f.config.cell_size), np.float32(0.2), _approx_code(None),
+                                     f.window, xs)
+                return xs
             return self._batched_sample(image, factors, (top + h // 2, left + w // 2))
         base = crop(image, pos, max_sz)
         if base.shape[0] < 2 or base.shape[1] < 2 or constant_indices(image, pos, max_sz):
@@ -227,3 +240,35 @@ def _scale_blend_kernel(sf_num, sf_den, half, ysf, a, b):  # pragma: no cover - 
             den[s] += v.real * v.real + v.imag * v.imag
     for s in range(n_s):
         sf_den[s] = a * sf_den[s] + b * den[s]
+
+
+@njit
+def _frame_sample_kernel(flat, rs, ps, bh, bw, cn, base_sz, factors, cy, cx, stack, table, cell, clip,
+                         approx, window, xs):  # pragma: no cover - numba
+    # FastScaleSteps._batched_sample on crops of the frame (the OpenCV 2.4.2 port, 9-orientation
+    # fHOG of all 31 channels) with its numpy steps as here: every crop size floor(base * factor)
+    # (2 if < 1), centred at (cy, cx), resized by the same compiled kernel into the uint8 stack
+    # (INTER_AREA when the model width <= the crop height, mexResize 'auto'), fHOG'd by the same
+    # compiled kernel, then transposed and windowed: xs[d, s] = feat[s, d] * window[s] in float32
+    n = factors.shape[0]
+    mw = stack.shape[2]
+    sizes = np.empty((n, 2), np.int64)
+    tops = np.empty(n, np.int64)
+    lefts = np.empty(n, np.int64)
+    area = np.empty(n, np.bool_)
+    todo = np.ones(n, np.bool_)
+    for s in range(n):
+        for k in range(2):
+            v = np.int64(np.floor(base_sz[k] * factors[s]))
+            sizes[s, k] = 2 if v < 1 else v
+        tops[s] = cy - sizes[s, 0] // 2
+        lefts[s] = cx - sizes[s, 1] // 2
+        area[s] = mw <= sizes[s, 0]
+    _resize_many(flat, rs, ps, bh, bw, cn, tops, lefts, sizes, area, todo, stack)
+    n_ch = 27 + 4
+    feat = np.empty((n, stack.shape[1] // cell, mw // cell, n_ch), np.float32)
+    _fhog_stack_kernel(stack, table, cell, 9, clip, approx, feat, np.empty((0, 0), np.float32), False)
+    fv = feat.reshape(n, -1)
+    for d in range(fv.shape[1]):
+        for s in range(n):
+            xs[d, s] = fv[s, d] * window[s]
