@@ -25,6 +25,8 @@ from .scale_plain import PlainScaleSteps, constant_indices
 if TYPE_CHECKING:
     from .scale_filter import ScaleFilter
 
+_NO_WINDOW = np.empty((0, 0), np.float32)  # fhog_stack's kernel: no window
+
 
 class FastScaleSteps(PlainScaleSteps):
     """``ScaleFilterConfig(fast=True)``'s steps (the default). Custom ``features`` (or not 31 fHOG
@@ -104,14 +106,24 @@ class FastScaleSteps(PlainScaleSteps):
             top, left = math.floor(pos[0]) - h // 2, math.floor(pos[1]) - w // 2
             stack = f._stack
             if stack is not None and stack.shape[3] == image.shape[2] and self._n_feat > 0:
-                # _batched_sample's steps in one compiled call (the same kernels, no Python between)
+                # _batched_sample's steps without its wrappers' checks and with its numpy compiled: the
+                # same resize and fHOG kernels (called from here, not from one fused kernel: a caller
+                # compiles its callees' code again, which would lengthen a cold start by seconds)
                 flat, rs, ps = _flat_source(image)
-                xs = np.empty((self._n_feat, len(factors)), np.float32)
-                _frame_sample_kernel(flat, rs, ps, image.shape[0], image.shape[1], image.shape[2],
-                                     f.base_target_sz, np.ascontiguousarray(factors, np.float64),
-                                     top + h // 2, left + w // 2, stack, _bins_table(9),
-                                     int(f.config.cell_size), np.float32(0.2), _approx_code(None),
-                                     f.window, xs)
+                n = len(factors)
+                sizes = np.empty((n, 2), np.int64)
+                tops, lefts = np.empty(n, np.int64), np.empty(n, np.int64)
+                area, todo = np.empty(n, np.bool_), np.ones(n, np.bool_)
+                _crop_geometry(f.base_target_sz, np.ascontiguousarray(factors, np.float64), top + h // 2,
+                               left + w // 2, stack.shape[2], sizes, tops, lefts, area)
+                _resize_many(flat, rs, ps, image.shape[0], image.shape[1], image.shape[2], tops, lefts,
+                             sizes, area, todo, stack)
+                cell = int(f.config.cell_size)
+                feat = np.empty((n, stack.shape[1] // cell, stack.shape[2] // cell, 31), np.float32)
+                _fhog_stack_kernel(stack, _bins_table(9), cell, 9, np.float32(0.2), _approx_code(None), feat,
+                                   _NO_WINDOW, False)
+                xs = np.empty((self._n_feat, n), np.float32)
+                _transpose_window(feat.reshape(n, -1), f.window, xs)
                 return xs
             return self._batched_sample(image, factors, (top + h // 2, left + w // 2))
         base = crop(image, pos, max_sz)
@@ -243,32 +255,22 @@ def _scale_blend_kernel(sf_num, sf_den, half, ysf, a, b):  # pragma: no cover - 
 
 
 @njit
-def _frame_sample_kernel(flat, rs, ps, bh, bw, cn, base_sz, factors, cy, cx, stack, table, cell, clip,
-                         approx, window, xs):  # pragma: no cover - numba
-    # FastScaleSteps._batched_sample on crops of the frame (the OpenCV 2.4.2 port, 9-orientation
-    # fHOG of all 31 channels) with its numpy steps as here: every crop size floor(base * factor)
-    # (2 if < 1), centred at (cy, cx), resized by the same compiled kernel into the uint8 stack
-    # (INTER_AREA when the model width <= the crop height, mexResize 'auto'), fHOG'd by the same
-    # compiled kernel, then transposed and windowed: xs[d, s] = feat[s, d] * window[s] in float32
-    n = factors.shape[0]
-    mw = stack.shape[2]
-    sizes = np.empty((n, 2), np.int64)
-    tops = np.empty(n, np.int64)
-    lefts = np.empty(n, np.int64)
-    area = np.empty(n, np.bool_)
-    todo = np.ones(n, np.bool_)
-    for s in range(n):
+def _crop_geometry(base_sz, factors, cy, cx, mw, sizes, tops, lefts, area):  # pragma: no cover - numba
+    # FastScaleSteps._batched_sample's numpy steps: every crop size floor(base * factor) (2 if < 1),
+    # its top-left corner for the centre (cy, cx), and INTER_AREA when the model width <= the crop
+    # height (mexResize 'auto'). Not fused with the resize: a caller compiles its callees' code again
+    for s in range(factors.shape[0]):
         for k in range(2):
             v = np.int64(np.floor(base_sz[k] * factors[s]))
             sizes[s, k] = 2 if v < 1 else v
         tops[s] = cy - sizes[s, 0] // 2
         lefts[s] = cx - sizes[s, 1] // 2
         area[s] = mw <= sizes[s, 0]
-    _resize_many(flat, rs, ps, bh, bw, cn, tops, lefts, sizes, area, todo, stack)
-    n_ch = 27 + 4
-    feat = np.empty((n, stack.shape[1] // cell, mw // cell, n_ch), np.float32)
-    _fhog_stack_kernel(stack, table, cell, 9, clip, approx, feat, np.empty((0, 0), np.float32), False)
-    fv = feat.reshape(n, -1)
+
+
+@njit
+def _transpose_window(fv, window, xs):  # pragma: no cover - numba
+    # xs[d, s] = fv[s, d] * window[s] in float32: numpy's multiply(feat.T, window[None, :])
     for d in range(fv.shape[1]):
-        for s in range(n):
+        for s in range(fv.shape[0]):
             xs[d, s] = fv[s, d] * window[s]

@@ -58,7 +58,10 @@ class FastSteps:
             region = mask_region(patch.shape[:2], target_hw, t.params.ratio) if t._use_target else None
             patch, delta = t._enhance_patch(patch, region)
         x = t._features(patch)  # float32, ours to overwrite
-        xw = np.multiply(x, t._window, out=x)
+        if x.flags.c_contiguous and x.dtype == np.float32 and t._window.shape[:2] == x.shape[:2]:
+            xw = _window_in_place(x, t._window)  # numpy's x * window[:, :, None], without its broadcast
+        else:
+            xw = np.multiply(x, t._window, out=x)
         xf = rfft2(xw).astype(np.complex64, copy=False)
         if not t._use_target:
             return xf, None
@@ -160,3 +163,15 @@ def _shift_blend_kernel(model, x, model_m, x_m, ey, ex, a, b, masked):  # pragma
             if masked:
                 for c in range(n_ch):
                     model_m[i, j, c] = a * model_m[i, j, c] + b * (x_m[i, j, c] * p)
+
+
+@njit
+def _window_in_place(x, window):  # pragma: no cover - numba
+    # x[i, j, c] *= window[i, j, 0]: the float32 products of numpy's np.multiply(x, window, out=x)
+    n_h, n_w, n_c = x.shape
+    for i in range(n_h):
+        for j in range(n_w):
+            v = window[i, j, 0]
+            for c in range(n_c):
+                x[i, j, c] *= v
+    return x
