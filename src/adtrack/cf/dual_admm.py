@@ -194,26 +194,27 @@ def _train_dual_fast(
     for k, f in enumerate((ctx, tgt)):
         if f is not None:
             # a filter with no step returns g = 0, as the plain path; otherwise its first G step writes g
-            f.g = np.empty_like(f.xf) if bool((table[0] == k).any()) else np.zeros_like(f.xf)
+            f.g = np.empty_like(f.xf) if k in table[5] else np.zeros_like(f.xf)
     t = tgt if tgt is not None else ctx  # no target: its arrays are never read (no step names it)
     chain = transform._chain
     lead = chain._wh if hq_t else chain._h
     _dual_schedule_kernel(
         ctx.xf, ctx.s_xx, ctx.h, ctx.l, ctx.g, ctx.q, t.xf, t.s_xx, t.h, t.l, t.g, t.q, yf,
-        *chain.planes(), lead, *table, T, float(eta), float(ctx.mu), float(t.mu), float(ctx.lam),
+        *chain.planes(), lead, *table[:5], T, float(eta), float(ctx.mu), float(t.mu), float(ctx.lam),
         float(t.lam), float(s.beta), float(s.mu_max), hq_t)
     return ctx.g, (tgt.g if tgt is not None else None)
 
 
 @functools.lru_cache(maxsize=16)
 def _schedule_table(schedule: str, iterations: int, iterations_target: int | None,
-                    fix_lm_penalty: bool) -> tuple[np.ndarray, ...]:
+                    fix_lm_penalty: bool) -> tuple:
     """The steps of one training as the arrays :func:`_dual_schedule_kernel` runs (0 = the context
     filter, 1 = the target filter; ``iterations_target`` None: no target filter). Per step: the
     filter; the coupled filter (-1 none); whether a later step reads its h and its l (a later step
     of the same filter reads l; h also a later step coupled to it: no H or L step whose result no
     later step reads); the filter whose live mu its multiplier update uses (-1 its own; the
-    reference updates l_m with the context mu). Read-only arrays (cached)."""
+    reference updates l_m with the context mu). Read-only arrays (cached), then the set of the
+    filters that have a step."""
     has_tgt = iterations_target is not None
     n_tgt = iterations_target or 0
     lm_from = -1 if fix_lm_penalty else 0
@@ -247,7 +248,7 @@ def _schedule_table(schedule: str, iterations: int, iterations_target: int | Non
             later_o.add(steps[i][1])
     for arr in (who, other, need_h, need_l, l_from):
         arr.flags.writeable = False
-    return who, other, need_h, need_l, l_from
+    return who, other, need_h, need_l, l_from, frozenset(f for f, _, _ in steps)
 
 
 @njit

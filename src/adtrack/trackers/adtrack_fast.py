@@ -76,11 +76,9 @@ class FastSteps:
         """
         t = self._t
         H, W, C = xw.shape
-        rows = np.flatnonzero(cells.any(axis=1))
-        if rows.size == 0:
+        r0, r1, c0, c1 = _nonzero_bounds(cells)
+        if r0 < 0:
             return np.zeros((H, W // 2 + 1, C), dtype=np.complex64)
-        cols = np.flatnonzero(cells.any(axis=0))
-        r0, r1, c0, c1 = int(rows[0]), int(rows[-1]) + 1, int(cols[0]), int(cols[-1]) + 1
         if 2 * (r1 - r0) > H:  # the row transform dominates: the FFT is cheaper
             return rfft2(xw * cells[:, :, None]).astype(np.complex64, copy=False)
         wh = W // 2 + 1
@@ -175,3 +173,18 @@ def _window_in_place(x, window):  # pragma: no cover - numba
             for c in range(n_c):
                 x[i, j, c] *= v
     return x
+
+
+@njit
+def _nonzero_bounds(cells):  # pragma: no cover - numba
+    # the rows r0:r1 and columns c0:c1 that hold every non-zero of the 2-D cells (-1s if none)
+    r0, r1, c0, c1 = -1, -1, -1, -1
+    for i in range(cells.shape[0]):
+        for j in range(cells.shape[1]):
+            if cells[i, j] != 0:
+                if r0 < 0:
+                    r0 = i
+                r1 = i + 1
+                c0 = j if c0 < 0 or j < c0 else c0
+                c1 = j + 1 if j + 1 > c1 else c1
+    return r0, r1, c0, c1
