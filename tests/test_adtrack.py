@@ -136,13 +136,24 @@ def _record_schedule(monkeypatch: pytest.MonkeyPatch, settings: DualADMMSettings
 
 @pytest.mark.parametrize("schedule", ["reference", "paper"])
 def test_fused_fast_path_equals_shared_steps(schedule: str) -> None:
+    # the compiled schedule (cf.dual_admm._dual_schedule_kernel) against the shared steps one by one:
+    # a wrong coupling, penalty or skipped step would move the filters far beyond float32 rounding
     xf, xf_m, yf = _spectra(3, channels=42)
-    for eta in (0.0, 180.0):
-        settings = DualADMMSettings(eta=eta, schedule=schedule)
+    cases = [dict(eta=0.0), dict(eta=180.0), dict(eta=180.0, fix_lm_penalty=True),
+             dict(eta=180.0, iterations=1, iterations_target=4),
+             dict(eta=180.0, iterations=4, iterations_target=1),
+             dict(eta=180.0, iterations_target=0), dict(eta=180.0, iterations=0)]
+    for case in cases:
+        settings = DualADMMSettings(schedule=schedule, **case)
         fast = train_dual(xf, xf_m, yf, SIZE, SUPPORT, settings)
         slow = train_dual(xf, xf_m, yf, SIZE, SUPPORT, settings, fast_path=False)
         for a, b in zip(fast, slow, strict=True):
-            np.testing.assert_allclose(a, b, rtol=1e-4, atol=2e-5 * np.abs(b).max())
+            np.testing.assert_allclose(a, b, rtol=1e-4, atol=2e-5 * max(np.abs(b).max(), 1e-30)), case
+    alone = DualADMMSettings(eta=0.0, schedule=schedule)
+    fast_g, none = train_dual(xf, None, yf, SIZE, SUPPORT, alone)
+    slow_g, _ = train_dual(xf, None, yf, SIZE, SUPPORT, alone, fast_path=False)
+    assert none is None
+    np.testing.assert_allclose(fast_g, slow_g, rtol=1e-4, atol=2e-5 * np.abs(slow_g).max())
 
 
 def test_reference_schedule_and_lm_penalty_bug(monkeypatch: pytest.MonkeyPatch) -> None:
