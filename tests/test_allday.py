@@ -75,6 +75,27 @@ def test_denoise_reduces_noise_variance_and_keeps_flat_regions() -> None:
     assert denoise_frame(noisy, 2)[inner].var() < v_out
 
 
+def _binomial_reference(img: np.ndarray, passes: int) -> np.ndarray:
+    # the filter's definition in numpy: edge padding, [1 2 1] down and across, (sum + 8) >> 4
+    out = img
+    for _ in range(passes):
+        p = np.pad(out.astype(np.int32), ((1, 1), (1, 1), (0, 0)), mode="edge")
+        v = p[:-2] + 2 * p[1:-1] + p[2:]
+        out = ((v[:, :-2] + 2 * v[:, 1:-1] + v[:, 2:] + 8) >> 4).astype(np.uint8)
+    return out
+
+
+def test_denoise_is_the_binomial_filter_bit_for_bit() -> None:
+    rng = np.random.default_rng(4)
+    for shape in [(1, 1, 3), (1, 7, 3), (6, 1, 3), (2, 2, 1), (33, 47, 3), (64, 80, 4), (201, 217, 3)]:
+        img = rng.integers(0, 256, shape, dtype=np.uint8)
+        for passes in (1, 2, 3):
+            got = denoise_frame(img, passes)
+            assert np.array_equal(got, _binomial_reference(img, passes)), (shape, passes)
+    view = rng.integers(0, 256, (40, 50, 3), dtype=np.uint8)[5:30, 7:41]  # a crop: not contiguous
+    assert np.array_equal(denoise_frame(view), _binomial_reference(view, 1))
+
+
 def test_denoise_changes_only_night_tracking() -> None:
     night = make_sequence(night=True, seed=1, n_frames=20)
     a, t = _run("allday", night, scale_guard=False)

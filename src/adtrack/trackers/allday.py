@@ -15,6 +15,8 @@ registry presets ``allday_no_*``):
   prefer another scale to the current one (a flat response, whose first maximum is the largest scale,
   grows the box every frame in the reference), so a lost target cannot grow the box towards the whole
   frame, nor the per-frame cost;
+- ``frame_guard``: the target's centre is kept inside the frame (1-based pixels 1..H, 1..W); the
+  reference lets a lost target's box, carried by its motion prediction, leave the frame for good;
 - ``update_skip``: AutoTrack's update skipping (its response variation ``Pi`` and ``eta >= phi`` rule,
   :func:`adtrack.cf.autotrack_admm.response_variation` / ``update_ref_mu``, reused): no model update in
   a frame whose response changed abruptly (occlusion, loss), neither translation nor scale;
@@ -58,6 +60,7 @@ class AllDayConfig(ADTrackConfig):
     guard_confidence: float = 0.2  # scale frozen when the peak < this x its running level, ratio (departs)
     guard_flatness: float = 0.0  # scale frozen unless r[best] - r[now] > this x |r[best]|, ratio (departs)
     guard_rate: float = 0.05  # learning rate of the running peak level, per frame (departs)
+    frame_guard: bool = True  # the target's centre stays inside the frame (departs)
     update_skip: bool = False  # AutoTrack's update skipping: no model update when eta >= skip_phi (departs)
     skip_phi: float = 0.3  # AutoTrack's phi on eta = ||Pi||_2 / skip_eta_scale, dimensionless (departs)
     skip_eta_scale: float = 1e4  # AutoTrack's eta normaliser, dimensionless (departs)
@@ -176,6 +179,10 @@ class AllDay(ADTrack):
         image, off = self._region(frame, center)
         xtf, xtf_m, response, peak, translation = self._detect(image, center - off)
         self._pos = center + translation
+        if c.frame_guard:  # a centre past the frame is no target's: a lost box would run away
+            h, w = frame.shape[:2]
+            self._pos = np.minimum(np.maximum(self._pos, 1.0), np.array([float(h), float(w)]))
+            translation = self._pos - center
         self._velocity = self._pos - pos_pre
 
         # confidence: the response peak against its running level (confident frames only)
@@ -238,48 +245,60 @@ def denoise_frame(frame: np.ndarray, passes: int = 1) -> np.ndarray:
     f = np.ascontiguousarray(frame)
     if f.dtype != np.uint8 or f.ndim != 3:
         raise ValueError(f"denoise_frame needs an HxWxC uint8 image, got {f.dtype} {f.shape}")
+    vertical = np.empty(f.shape[1] * f.shape[2], np.int32)
     out = np.empty_like(f)
-    tmp = np.empty(f.shape, np.uint16)
+    spare = None
     src = f
-    for _ in range(int(passes)):
-        _binomial3(src, tmp, out)
-        src = out
-    return out
+    for k in range(int(passes)):
+        if k % 2 == 0:
+            dst = out
+        else:
+            spare = np.empty_like(f) if spare is None else spare
+            dst = spare
+        _binomial3(src, vertical, dst)
+        src = dst
+    return src
 
 
 @njit
-def _binomial3(src, tmp, out):  # pragma: no cover - numba
-    # on (H, W * C) rows: neighbours along a row are C elements apart, so the inner loops run over
-    # contiguous elements with fixed offsets (vectorised); the borders replicate the edge pixel
+def _binomial3(src, vertical, out):  # pragma: no cover - numba
+    # row by row (out must not be src): the vertical [1 2 1] sums of a row into ``vertical`` (0..1020,
+    # kept in L1), then its horizontal [1 2 1] / 16 rounded half up into out. On (H, W * C) rows:
+    # neighbours along a row are C elements apart, so the inner loops run over contiguous elements
+    # with fixed offsets (vectorised); the borders replicate the edge pixel. Integer arithmetic: the
+    # order of the sums changes nothing
     h, w, ch = src.shape
     n = w * ch
     s2 = src.reshape(h, n)
-    t2 = tmp.reshape(h, n)
     o2 = out.reshape(h, n)
-    for i in range(h):  # vertical [1 2 1] into tmp (0..1020)
+    for i in range(h):
         up = s2[i - 1 if i > 0 else 0]
         mid = s2[i]
         dn = s2[i + 1 if i < h - 1 else h - 1]
-        row = t2[i]
         for e in range(n):
-            row[e] = np.uint16(up[e]) + 2 * np.uint16(mid[e]) + np.uint16(dn[e])
-    for i in range(h):  # horizontal [1 2 1], / 16 rounded half up
-        row = t2[i]
+            vertical[e] = np.int32(up[e]) + 2 * np.int32(mid[e]) + np.int32(dn[e])
         dst = o2[i]
         for e in range(min(ch, n)):  # the first pixel: its left neighbour is itself
-            right = row[e + ch] if w > 1 else row[e]
-            dst[e] = np.uint8((np.int32(row[e]) * 3 + np.int32(right) + 8) >> 4)
-        for e in range(ch, n - ch):
-            dst[e] = np.uint8((np.int32(row[e - ch]) + 2 * np.int32(row[e]) + np.int32(row[e + ch]) + 8) >> 4)
+            right = vertical[e + ch] if w > 1 else vertical[e]
+            dst[e] = np.uint8((vertical[e] * 3 + right + 8) >> 4)
+        if n > 2 * ch:  # the inner pixels, on views that start at 0 (no negative index: vectorised)
+            left = vertical[: n - 2 * ch]
+            centre = vertical[ch: n - ch]
+            right = vertical[2 * ch:]
+            inner = dst[ch: n - ch]
+            for e in range(n - 2 * ch):
+                inner[e] = np.uint8((left[e] + 2 * centre[e] + right[e] + 8) >> 4)
         if w > 1:
             for e in range(n - ch, n):  # the last pixel: its right neighbour is itself
-                dst[e] = np.uint8((np.int32(row[e - ch]) + np.int32(row[e]) * 3 + 8) >> 4)
+                dst[e] = np.uint8((vertical[e - ch] + vertical[e] * 3 + 8) >> 4)
 
 
 register("allday", AllDay, AllDayConfig,
          "AllDay (ours, beyond the paper): ADTrack + noise-gated night denoising and a scale guard")
 register("allday_no_denoise", AllDay, AllDayConfig, "AllDay ablation: no night denoising", denoise=False)
 register("allday_no_guard", AllDay, AllDayConfig, "AllDay ablation: no scale guard", scale_guard=False)
+register("allday_no_frame_guard", AllDay, AllDayConfig, "AllDay ablation: the centre may leave the frame",
+         frame_guard=False)
 register("allday_skip", AllDay, AllDayConfig, "AllDay ablation: with AutoTrack's update skipping",
          update_skip=True)
 register("allday_night_nocn", AllDay, AllDayConfig, "AllDay ablation: no Color Names at night",
@@ -290,4 +309,4 @@ register("allday_denoise_always", AllDay, AllDayConfig,
 register("allday_altm", AllDay, AllDayConfig,
          "AllDay ablation: both stages of Ahn et al.'s enhancer on the night search patch", enhancer="altm")
 register("allday_none", AllDay, AllDayConfig, "AllDay with every switch off (= ADTrack's behaviour)",
-         denoise=False, scale_guard=False, update_skip=False)
+         denoise=False, scale_guard=False, frame_guard=False, update_skip=False)
