@@ -62,11 +62,30 @@ class FastScaleSteps(PlainScaleSteps):
         f = self._f
         stack = f._stack
         assert stack is not None
+        n = len(factors)
+        cy, cx = centre if centre is not None else (base.shape[0] // 2, base.shape[1] // 2)
+        if f.config.resize == "opencv24" and stack.shape[3] == base.shape[2] and self._n_feat > 0:
+            # the steps below without their wrappers' checks and with their numpy compiled: the same
+            # resize and fHOG kernels (called from here, not from one fused kernel: a caller compiles
+            # its callees' code again, which would lengthen a cold start by seconds)
+            flat, rs, ps = _flat_source(base)
+            sizes = np.empty((n, 2), np.int64)
+            tops, lefts = np.empty(n, np.int64), np.empty(n, np.int64)
+            area, todo = np.empty(n, np.bool_), np.ones(n, np.bool_)
+            _crop_geometry(f.base_target_sz, np.ascontiguousarray(factors, np.float64), cy, cx,
+                           stack.shape[2], sizes, tops, lefts, area)
+            _resize_many(flat, rs, ps, base.shape[0], base.shape[1], base.shape[2], tops, lefts, sizes,
+                         area, todo, stack)
+            cell = int(f.config.cell_size)
+            feat = np.empty((n, stack.shape[1] // cell, stack.shape[2] // cell, 31), np.float32)
+            _fhog_stack_kernel(stack, _bins_table(9), cell, 9, np.float32(0.2), _approx_code(None), feat,
+                               _NO_WINDOW, False)
+            xs = np.empty((self._n_feat, n), np.float32)
+            _transpose_window(feat.reshape(n, -1), f.window, xs)
+            return xs
         if stack.shape[3] != base.shape[2]:
             stack = np.empty(stack.shape[:3] + (base.shape[2],), np.uint8)
         mh, mw = stack.shape[1], stack.shape[2]
-        n = len(factors)
-        cy, cx = centre if centre is not None else (base.shape[0] // 2, base.shape[1] // 2)
         sizes = np.floor(f.base_target_sz[None, :] * factors[:, None]).astype(np.int64)
         sizes[sizes < 1] = 2  # get_pixels
         tops = cy - sizes[:, 0] // 2
@@ -104,27 +123,6 @@ class FastScaleSteps(PlainScaleSteps):
             if h < 2 or w < 2 or constant_indices(image, pos, max_sz):
                 return f.zero_sample()
             top, left = math.floor(pos[0]) - h // 2, math.floor(pos[1]) - w // 2
-            stack = f._stack
-            if stack is not None and stack.shape[3] == image.shape[2] and self._n_feat > 0:
-                # _batched_sample's steps without its wrappers' checks and with its numpy compiled: the
-                # same resize and fHOG kernels (called from here, not from one fused kernel: a caller
-                # compiles its callees' code again, which would lengthen a cold start by seconds)
-                flat, rs, ps = _flat_source(image)
-                n = len(factors)
-                sizes = np.empty((n, 2), np.int64)
-                tops, lefts = np.empty(n, np.int64), np.empty(n, np.int64)
-                area, todo = np.empty(n, np.bool_), np.ones(n, np.bool_)
-                _crop_geometry(f.base_target_sz, np.ascontiguousarray(factors, np.float64), top + h // 2,
-                               left + w // 2, stack.shape[2], sizes, tops, lefts, area)
-                _resize_many(flat, rs, ps, image.shape[0], image.shape[1], image.shape[2], tops, lefts,
-                             sizes, area, todo, stack)
-                cell = int(f.config.cell_size)
-                feat = np.empty((n, stack.shape[1] // cell, stack.shape[2] // cell, 31), np.float32)
-                _fhog_stack_kernel(stack, _bins_table(9), cell, 9, np.float32(0.2), _approx_code(None), feat,
-                                   _NO_WINDOW, False)
-                xs = np.empty((self._n_feat, n), np.float32)
-                _transpose_window(feat.reshape(n, -1), f.window, xs)
-                return xs
             return self._batched_sample(image, factors, (top + h // 2, left + w // 2))
         base = crop(image, pos, max_sz)
         if base.shape[0] < 2 or base.shape[1] < 2 or constant_indices(image, pos, max_sz):
