@@ -18,7 +18,7 @@ from ..features.fhog import _approx_code, _bins_table, _fhog_stack_kernel, fhog_
 from ..jit import njit
 from .lanes import blend_conj, blend_mirrored, cmul_add
 from .matmul import matmul
-from .resize_cv24 import _flat_source, _resize_many, resize_cv24_crop, resize_cv24_many
+from .resize_cv24 import _flat_source, _resize_many, resize_cv24_crop
 from .sampling import _resize_area_many, area_scales, crop, mex_resize
 from .scale_plain import PlainScaleSteps, constant_indices
 
@@ -33,7 +33,7 @@ class FastScaleSteps(PlainScaleSteps):
     channels) leave the sample one crop at a time, as :class:`PlainScaleSteps` takes it, but each
     crop resized by the compiled paths."""
 
-    __slots__ = ("_batched", "_n_feat")
+    __slots__ = ("_batched",)
 
     def __init__(self, scale_filter: ScaleFilter, batched: bool) -> None:
         super().__init__(scale_filter)
@@ -42,8 +42,6 @@ class FastScaleSteps(PlainScaleSteps):
         n = f.config.num_scales
         mh, mw = (int(v) for v in f.scale_model_sz)
         f._stack = np.empty((n, mh, mw, 3), dtype=np.uint8) if batched else None
-        cell = f.config.cell_size
-        self._n_feat = (mh // cell) * (mw // cell) * fhog_num_channels(9) if 1 <= cell <= min(mh, mw) else 0
 
     def describe(self, patch: np.ndarray) -> np.ndarray:
         f = self._f
@@ -62,37 +60,21 @@ class FastScaleSteps(PlainScaleSteps):
         f = self._f
         stack = f._stack
         assert stack is not None
-        n = len(factors)
-        cy, cx = centre if centre is not None else (base.shape[0] // 2, base.shape[1] // 2)
-        if f.config.resize == "opencv24" and stack.shape[3] == base.shape[2] and self._n_feat > 0:
-            # the steps below without their wrappers' checks and with their numpy compiled: the same
-            # resize and fHOG kernels (called from here, not from one fused kernel: a caller compiles
-            # its callees' code again, which would lengthen a cold start by seconds)
-            flat, rs, ps = _flat_source(base)
-            sizes = np.empty((n, 2), np.int64)
-            tops, lefts = np.empty(n, np.int64), np.empty(n, np.int64)
-            area, todo = np.empty(n, np.bool_), np.ones(n, np.bool_)
-            _crop_geometry(f.base_target_sz, np.ascontiguousarray(factors, np.float64), cy, cx,
-                           stack.shape[2], sizes, tops, lefts, area)
-            _resize_many(flat, rs, ps, base.shape[0], base.shape[1], base.shape[2], tops, lefts, sizes,
-                         area, todo, stack)
-            cell = int(f.config.cell_size)
-            feat = np.empty((n, stack.shape[1] // cell, stack.shape[2] // cell, 31), np.float32)
-            _fhog_stack_kernel(stack, _bins_table(9), cell, 9, np.float32(0.2), _approx_code(None), feat,
-                               _NO_WINDOW, False)
-            xs = np.empty((self._n_feat, n), np.float32)
-            _transpose_window(feat.reshape(n, -1), f.window, xs)
-            return xs
         if stack.shape[3] != base.shape[2]:
             stack = np.empty(stack.shape[:3] + (base.shape[2],), np.uint8)
         mh, mw = stack.shape[1], stack.shape[2]
-        sizes = np.floor(f.base_target_sz[None, :] * factors[:, None]).astype(np.int64)
-        sizes[sizes < 1] = 2  # get_pixels
-        tops = cy - sizes[:, 0] // 2
-        lefts = cx - sizes[:, 1] // 2
-        area = mw <= sizes[:, 0]  # mexResize 'auto' picks INTER_AREA
+        n = len(factors)
+        cy, cx = centre if centre is not None else (base.shape[0] // 2, base.shape[1] // 2)
+        # the kernels are called without their wrappers' checks (every argument is built here), and
+        # one by one: a kernel calling them would compile their code again, seconds of a cold start
+        sizes = np.empty((n, 2), np.int64)
+        tops, lefts, area = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.bool_)
+        _crop_geometry(f.base_target_sz, np.ascontiguousarray(factors, np.float64), cy, cx, mw, sizes, tops,
+                       lefts, area)
         if f.config.resize == "opencv24":
-            resize_cv24_many(base, tops, lefts, sizes, area, np.ones(n, np.bool_), stack)
+            flat, rs, ps = _flat_source(base)
+            _resize_many(flat, rs, ps, base.shape[0], base.shape[1], base.shape[2], tops, lefts, sizes, area,
+                         np.ones(n, np.bool_), stack)
         else:
             inside = (tops >= 0) & (lefts >= 0) & (tops + sizes[:, 0] <= base.shape[0]) & \
                 (lefts + sizes[:, 1] <= base.shape[1])
@@ -109,9 +91,18 @@ class FastScaleSteps(PlainScaleSteps):
                     stack[s] = resized.reshape(stack.shape[1:])
             if todo.any():
                 _resize_area_many(base, tops, lefts, sizes, scales, todo, stack)
-        feat = fhog_stack(stack, f.config.cell_size).reshape(n, -1)
+        cell = int(f.config.cell_size)
+        if 1 <= cell <= min(mh, mw):
+            feat = np.empty((n, mh // cell, mw // cell, fhog_num_channels(9)), np.float32)
+            _fhog_stack_kernel(stack, _bins_table(9), cell, 9, np.float32(0.2), _approx_code(None), feat,
+                               _NO_WINDOW, False)
+        else:  # no whole cell: fhog_stack's zeros
+            feat = fhog_stack(stack, cell)
+        fv = feat.reshape(n, -1)
         # the transpose and the window in one pass, into a C-contiguous (D, n) sample
-        return np.multiply(feat.T, f.window[None, :], out=np.empty(feat.shape[::-1], np.float32))
+        xs = np.empty((fv.shape[1], n), np.float32)
+        _transpose_window(fv, f.window, xs)
+        return xs
 
     def sample(self, image: np.ndarray, pos: tuple[float, float], factors: np.ndarray) -> np.ndarray:
         f = self._f
@@ -254,9 +245,9 @@ def _scale_blend_kernel(sf_num, sf_den, half, ysf, a, b):  # pragma: no cover - 
 
 @njit
 def _crop_geometry(base_sz, factors, cy, cx, mw, sizes, tops, lefts, area):  # pragma: no cover - numba
-    # FastScaleSteps._batched_sample's numpy steps: every crop size floor(base * factor) (2 if < 1),
-    # its top-left corner for the centre (cy, cx), and INTER_AREA when the model width <= the crop
-    # height (mexResize 'auto'). Not fused with the resize: a caller compiles its callees' code again
+    # the scale crops' geometry: every crop size floor(base * factor) (2 if < 1, get_pixels), its
+    # top-left corner for the centre (cy, cx), and INTER_AREA when the model width <= the crop height
+    # (mexResize 'auto')
     for s in range(factors.shape[0]):
         for k in range(2):
             v = np.int64(np.floor(base_sz[k] * factors[s]))
