@@ -238,3 +238,21 @@ def test_denoise_only_when_the_first_frame_carries_white_noise() -> None:
     day = make_sequence(night=False, seed=1, n_frames=3)
     t.init(day.frame(0), day.init_box)
     assert t.mode == "day" and not t.denoising
+
+
+def test_frame_guard_keeps_a_runaway_centre_inside_the_frame() -> None:
+    # a lost box carried by its motion prediction: the velocity pushes the search far past the frame
+    seq = make_sequence(night=False, seed=2, n_frames=6)
+    frame = seq.frame(1)
+    h, w = frame.shape[:2]
+    centres = {}
+    for guard in (True, False):
+        t = adtrack.create("allday", frame_guard=guard)
+        t.init(seq.frame(0), seq.init_box)
+        t._velocity = np.array([0.0, -3.0 * w])  # 1-based (row, col): three frame widths to the left
+        box = t.update(frame)
+        centres[guard] = (box.x + box.w / 2, box.y + box.h / 2)
+    x, y = centres[True]
+    assert 0.0 <= x <= w and 0.0 <= y <= h
+    assert centres[False][0] < -w  # without the guard the centre leaves the frame
+    assert adtrack.create("allday_no_frame_guard").config.frame_guard is False
